@@ -1,10 +1,14 @@
-//! `coupler`: the hvi-cosim user command. Runs SPH-only and FE-only cases (coupled
-//! cases arrive with the coupler's issue) and checks case files without running them.
+//! `coupler`: the hvi-cosim user command. Runs SPH-only, FE-only and coupled cases,
+//! checks case files without running them, and plays mock partners.
 use std::process::ExitCode;
+use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use hvi_case::LoadOptions;
-use sph_solver::cli::{CliError, RunArgs, run_sph};
+use hvi_coupler::coupled::run_coupled;
+use hvi_coupler::launch::{LaunchSpec, Player, build, players};
+use hvi_coupler::master::MasterOptions;
+use sph_solver::cli::{CliError, ParticipantArgs, RunArgs, run_sph};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -35,6 +39,16 @@ enum Command {
         /// Transport between coupled solvers (ignored by single-solver cases).
         #[arg(long, value_enum, default_value = "threads")]
         transport: Transport,
+        /// Longest wait for any one answer of a coupled partner (s); a partner silent
+        /// for longer is taken as hung and the run stops.
+        #[arg(long = "deadline-s", value_name = "SECONDS", default_value_t = 120.0)]
+        deadline_s: f64,
+    },
+    /// Play the case's `[mock]` partner in a coupled run over shared memory (the
+    /// coupler starts this itself with --transport shm).
+    Mock {
+        #[command(flatten)]
+        args: ParticipantArgs,
     },
     /// Validate a case and print its scene (parts, particles, estimated steps and memory) without running it.
     Check {
@@ -174,12 +188,108 @@ fn run_fem(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<(), CliError> 
     Ok(())
 }
 
-fn run(args: &RunArgs, transport: Transport) -> Result<(), CliError> {
+fn coupler_error(e: hvi_coupler::partner::CouplerError) -> CliError {
+    match e {
+        hvi_coupler::partner::CouplerError::Setup(_)
+        | hvi_coupler::partner::CouplerError::Interface(_) => CliError::Usage(e.to_string()),
+        _ => CliError::Failed(e.to_string()),
+    }
+}
+
+fn run_coupled_case(
+    args: &RunArgs,
+    case: &hvi_case::LoadedCase,
+    transport: Transport,
+    deadline_s: f64,
+) -> Result<(), CliError> {
+    if !(deadline_s.is_finite() && deadline_s > 0.0) {
+        return Err(CliError::Usage(format!(
+            "--deadline-s must be a positive number of seconds, got {deadline_s}"
+        )));
+    }
+    let spec = LaunchSpec {
+        case: args.case.clone(),
+        resolution: args.resolution.clone(),
+        set: args.set.clone(),
+        allow_unsafe: args.allow_unsafe,
+        threads: args.thread_count()?,
+        out: args.out_dir(case),
+        deadline: Duration::from_secs_f64(deadline_s),
+    };
+    let transport = match transport {
+        Transport::Threads => hvi_coupler::launch::Transport::Threads,
+        Transport::Shm => hvi_coupler::launch::Transport::Shm,
+    };
+    let (p, s) = players(case).map_err(coupler_error)?;
+    if !args.quiet {
+        eprintln!(
+            "running coupled case {}: {} + {} over {}, {} thread(s) each, output in {}",
+            case.case.name,
+            p.name(),
+            s.name(),
+            match transport {
+                hvi_coupler::launch::Transport::Threads => "threads",
+                hvi_coupler::launch::Transport::Shm => "shared memory",
+            },
+            spec.threads,
+            spec.out.display()
+        );
+    }
+    let options = MasterOptions {
+        progress: !args.quiet,
+        stop: sph_solver::cli::stop_flag(),
+    };
+    let summary = run_coupled(case, &spec, transport, &options).map_err(coupler_error)?;
+    println!(
+        "{}: {} steps, {:.1} s wall, energy balance {:.2e}",
+        case.case.name,
+        summary.run.steps,
+        summary.wall_s,
+        summary.json["energy"]["relative_error"]
+            .as_f64()
+            .unwrap_or(f64::NAN)
+    );
+    print_metrics(&summary.json);
+    Ok(())
+}
+
+/// `coupler mock`: serves the case's mock partner over shared memory.
+fn mock(args: &ParticipantArgs) -> Result<(), CliError> {
+    let loaded = hvi_case::load_with(
+        &args.case,
+        args.resolution.as_deref(),
+        &args.set,
+        &LoadOptions {
+            allow_unsafe: args.allow_unsafe,
+        },
+    )?;
+    let (p, s) = players(&loaded).map_err(coupler_error)?;
+    let player = [p, s]
+        .into_iter()
+        .find(|x| matches!(x, Player::MockWall | Player::MockLoads))
+        .ok_or_else(|| {
+            CliError::Usage(format!("{}: the case has no [mock]", args.case.display()))
+        })?;
+    let mut participant = build(player, &loaded, 1, None).map_err(coupler_error)?;
+    hvi_protocol::shm::serve_over_shm(
+        participant.as_mut(),
+        &args.connect,
+        player.name(),
+        Duration::from_secs_f64(args.deadline_s),
+    )
+    .map_err(|e| CliError::Failed(format!("{}: {e}", player.name())))
+}
+
+fn run(args: &RunArgs, transport: Transport, deadline_s: f64) -> Result<(), CliError> {
     let case = args.load()?;
+    let coupled = !case.case.interfaces.is_empty() || case.case.mock.is_some();
+    if coupled {
+        return run_coupled_case(args, &case, transport, deadline_s);
+    }
     if case.case.fem.is_some() {
         if !case.case.parts.is_empty() {
             return Err(CliError::Usage(format!(
-                "{}: coupled SPH–FE cases are not runnable yet (the coupler is an open issue)",
+                "{}: the case has SPH parts and an FE model but no `[[interfaces]]` between them",
                 args.case.display()
             )));
         }
@@ -197,7 +307,12 @@ fn run(args: &RunArgs, transport: Transport) -> Result<(), CliError> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Run { args, transport } => run(args, *transport),
+        Command::Run {
+            args,
+            transport,
+            deadline_s,
+        } => run(args, *transport, *deadline_s),
+        Command::Mock { args } => mock(args),
         Command::Check {
             case,
             resolution,

@@ -33,6 +33,7 @@ pub mod mesh;
 pub mod metrics;
 pub mod model;
 pub mod output;
+pub mod participant;
 pub mod run;
 pub mod solver;
 pub mod state;

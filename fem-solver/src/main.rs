@@ -38,6 +38,29 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Join a coupled run as its structure (the coupler starts this with --transport shm).
+    Participant {
+        /// Case file (TOML).
+        case: PathBuf,
+        /// Shared-memory run prefix of the coupler to join.
+        #[arg(long)]
+        connect: String,
+        /// Output folder of the FE side.
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        resolution: Option<String>,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Longest wait for the coupler's next message (s).
+        #[arg(long = "deadline-s", value_name = "SECONDS", default_value_t = 120.0)]
+        deadline_s: f64,
+        /// Skip the load-time stability checks.
+        #[arg(long = "unsafe")]
+        allow_unsafe: bool,
+    },
     /// Write the case's FE mesh (generated or read) as an LS-DYNA keyword file.
     Mesh {
         case: PathBuf,
@@ -49,6 +72,39 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+}
+
+/// Serves the case's FE model to the coupler over shared memory.
+#[allow(clippy::too_many_arguments)]
+fn participant(
+    case: &std::path::Path,
+    connect: &str,
+    out: PathBuf,
+    resolution: Option<&str>,
+    set: &[String],
+    threads: usize,
+    deadline_s: f64,
+    allow_unsafe: bool,
+) -> Result<(), String> {
+    let loaded = hvi_case::load_with(
+        case,
+        resolution,
+        set,
+        &hvi_case::LoadOptions { allow_unsafe },
+    )
+    .map_err(|e| e.to_string())?;
+    if !(deadline_s.is_finite() && deadline_s > 0.0) {
+        return Err(format!("--deadline-s must be positive, got {deadline_s}"));
+    }
+    let mut p = fem_solver::participant::FemParticipant::new(&loaded, threads.max(1), Some(out))
+        .map_err(|e| e.to_string())?;
+    hvi_protocol::shm::serve_over_shm(
+        &mut p,
+        connect,
+        fem_solver::participant::NAME,
+        std::time::Duration::from_secs_f64(deadline_s),
+    )
+    .map_err(|e| format!("{}: {e}", fem_solver::participant::NAME))
 }
 
 fn main() -> ExitCode {
@@ -67,34 +123,56 @@ fn main() -> ExitCode {
                 threads,
                 progress: !quiet,
             };
-            run_file(&case, resolution.as_deref(), &set, &options).map(|summary| {
-                if !quiet {
-                    eprintln!(
-                        "{} steps, {} elements, {:.2} s wall; metrics in {}",
-                        summary.steps,
-                        summary.elements,
-                        summary.wall_s,
-                        out.join("metrics.json").display()
-                    );
-                    for (k, v) in &summary.values.metrics {
-                        let r = summary.values.reference.get(k);
-                        match r {
-                            Some(r) => eprintln!(
-                                "  {k} = {v:.6} (reference {r}, {:+.2} %)",
-                                100.0 * (v - r) / r
-                            ),
-                            None => eprintln!("  {k} = {v:.6}"),
+            run_file(&case, resolution.as_deref(), &set, &options)
+                .map(|summary| {
+                    if !quiet {
+                        eprintln!(
+                            "{} steps, {} elements, {:.2} s wall; metrics in {}",
+                            summary.steps,
+                            summary.elements,
+                            summary.wall_s,
+                            out.join("metrics.json").display()
+                        );
+                        for (k, v) in &summary.values.metrics {
+                            let r = summary.values.reference.get(k);
+                            match r {
+                                Some(r) => eprintln!(
+                                    "  {k} = {v:.6} (reference {r}, {:+.2} %)",
+                                    100.0 * (v - r) / r
+                                ),
+                                None => eprintln!("  {k} = {v:.6}"),
+                            }
                         }
                     }
-                }
-            })
+                })
+                .map_err(|e| e.to_string())
         }
+        Command::Participant {
+            case,
+            connect,
+            out,
+            resolution,
+            set,
+            threads,
+            deadline_s,
+            allow_unsafe,
+        } => participant(
+            &case,
+            &connect,
+            out,
+            resolution.as_deref(),
+            &set,
+            threads,
+            deadline_s,
+            allow_unsafe,
+        ),
         Command::Mesh {
             case,
             out,
             resolution,
             set,
-        } => fem_solver::model::export_keyword(&case, resolution.as_deref(), &set, &out),
+        } => fem_solver::model::export_keyword(&case, resolution.as_deref(), &set, &out)
+            .map_err(|e| e.to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -250,11 +250,33 @@ impl Recorder {
                     face_nodes,
                 }))
             }
+            MetricsSettings::InterfaceShock(m) => {
+                let target = part_index(loaded, solver, "target", &m.target)?;
+                let axis = m.axis.index();
+                let x = &solver.mesh().positions;
+                let lo = solver
+                    .element_nodes()
+                    .iter()
+                    .zip(solver.element_parts())
+                    .filter(|(_, p)| **p as usize == target)
+                    .flat_map(|(conn, _)| conn.iter().map(|&n| x[n as usize][axis]))
+                    .fold(f64::INFINITY, f64::min);
+                let contact = m.contact_time.unwrap_or(0.0);
+                let measure = loaded.case.time.measure;
+                Ok(Recorder::Shock(ShockRecorder {
+                    axis,
+                    target,
+                    direction: 1.0,
+                    interface: lo,
+                    times: [contact + 0.5 * measure, contact + measure],
+                    snapshots: Vec::new(),
+                }))
+            }
             other => Err(FemError::case(
                 file,
                 "metrics.kind",
                 format!(
-                    "metric kind {other:?} is not measured by the FE solver (use gauge_wave, shock or taylor_bar)"
+                    "metric kind {other:?} is not measured by the FE solver (use gauge_wave, shock, interface_shock or taylor_bar)"
                 ),
             )),
         }

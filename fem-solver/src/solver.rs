@@ -152,7 +152,67 @@ pub struct FemSolver {
     last_state: Option<EnergyState>,
 }
 
+/// The mutable state of a [`FemSolver`], kept in memory by
+/// [`checkpoint`](FemSolver::checkpoint) and put back by [`restore`](FemSolver::restore).
+#[derive(Clone, Debug)]
+pub struct FemCheckpoint {
+    x: Vec<[f64; 3]>,
+    v: Vec<[f64; 3]>,
+    added_mass: Vec<f64>,
+    f_ext: Vec<[f64; 3]>,
+    f_ext_prev: Vec<[f64; 3]>,
+    el: Elements,
+    scalars: [f64; 7],
+    counts: [u64; 2],
+    last_state: Option<EnergyState>,
+}
+
 impl FemSolver {
+    /// A copy of everything the next steps depend on.
+    pub fn checkpoint(&self) -> FemCheckpoint {
+        FemCheckpoint {
+            x: self.x.clone(),
+            v: self.v.clone(),
+            added_mass: self.added_mass.clone(),
+            f_ext: self.f_ext.clone(),
+            f_ext_prev: self.f_ext_prev.clone(),
+            el: self.el.clone(),
+            scalars: [
+                self.time,
+                self.dt_prev,
+                self.stable_dt,
+                self.internal,
+                self.hourglass,
+                self.eroded_energy,
+                self.external_work,
+            ],
+            counts: [self.steps, self.eroded_count as u64],
+            last_state: self.last_state,
+        }
+    }
+
+    /// Returns to `c`, a checkpoint of this model.
+    pub fn restore(&mut self, c: &FemCheckpoint) {
+        self.x.clone_from(&c.x);
+        self.v.clone_from(&c.v);
+        self.added_mass.clone_from(&c.added_mass);
+        self.f_ext.clone_from(&c.f_ext);
+        self.f_ext_prev.clone_from(&c.f_ext_prev);
+        self.el.clone_from(&c.el);
+        [
+            self.time,
+            self.dt_prev,
+            self.stable_dt,
+            self.internal,
+            self.hourglass,
+            self.eroded_energy,
+            self.external_work,
+        ] = c.scalars;
+        self.steps = c.counts[0];
+        self.eroded_count = c.counts[1] as usize;
+        self.last_state = c.last_state;
+    }
+
     /// Builds the model of `loaded.case.fem` (meshes, masses, initial velocities,
     /// constraints, gauges) on a pool of `threads` worker threads (≥ 1).
     pub fn new(loaded: &LoadedCase, threads: usize) -> Result<Self, FemError> {
@@ -700,6 +760,11 @@ impl FemSolver {
     /// Lumped nodal masses (kg), without the added mass.
     pub fn nodal_masses(&self) -> &[f64] {
         &self.mass
+    }
+
+    /// Slave mass carried by each node (kg).
+    pub fn added_masses(&self) -> &[f64] {
+        &self.added_mass
     }
 
     /// External nodal forces (N) for the next step; they stay until changed.

@@ -2,10 +2,12 @@
 
 pub mod cli;
 pub mod forces;
+pub mod gauges;
 pub mod kernel;
 pub mod metrics;
 pub mod neighbours;
 pub mod output;
+pub mod participant;
 pub mod particles;
 pub mod run;
 pub mod scene;
@@ -13,7 +15,8 @@ pub mod solver;
 pub mod state;
 pub mod view;
 
-pub use solver::Solver;
+pub use participant::SphParticipant;
+pub use solver::{Solver, SolverState};
 pub use state::{Energies, Removed, Snapshot, StageTimes, StepInfo};
 pub use view::ParticleView;
 

@@ -2,7 +2,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use sph_solver::cli::{CliError, RunArgs, run_sph};
+use sph_solver::cli::{CliError, ParticipantArgs, RunArgs, run_participant, run_sph};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -19,6 +19,8 @@ struct Cli {
 enum Command {
     /// Run an SPH-only case and write its outputs.
     Run(RunArgs),
+    /// Join a coupled run as the SPH participant (the coupler starts this).
+    Participant(ParticipantArgs),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +30,7 @@ fn main() -> ExitCode {
             .load()
             .and_then(|case| run_sph(args, &case))
             .map(|_| ()),
+        Command::Participant(args) => run_participant(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

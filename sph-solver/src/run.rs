@@ -1,5 +1,6 @@
 //! Runs a loaded SPH case to its end time and writes the outputs of DESIGN.md into an
-//! output folder: `history.csv`, the ParaView series, `metrics.json` and `report.md`.
+//! output folder: `history.csv`, the ParaView series, `gauges.csv` (when the case has
+//! `[[sph.gauges]]`), `metrics.json` and `report.md`.
 //!
 //! `metrics.json` and `report.md` are written only when the run completes; a run that
 //! fails or is interrupted leaves a `FAILED` file with the reason instead, so a
@@ -14,6 +15,7 @@ use std::time::Instant;
 
 use hvi_case::{Axis, DebrisCloudSettings, LoadedCase, MetricsSettings, Shape};
 
+use crate::gauges::GaugeRecorder;
 use crate::metrics::debris::{
     DebrisCloudMetrics, PlateGeometry, SensitivityTable, debris_cloud, front_speed_km_s,
     sensitivity,
@@ -203,7 +205,7 @@ pub fn run_case(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport
         path: out.clone(),
         source: e,
     })?;
-    for stale in ["metrics.json", "report.md", "FAILED"] {
+    for stale in ["metrics.json", "report.md", "FAILED", "gauges.csv"] {
         let _ = std::fs::remove_file(out.join(stale));
     }
     let result = run_inner(case, options);
@@ -295,6 +297,7 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
 
     let mut history = HistoryWriter::create(options.out.join("history.csv"), 64)?;
     let mut series = ParaviewSeries::create(&options.out)?;
+    let mut gauges = GaugeRecorder::create(options.out.join("gauges.csv"), &c.sph.gauges)?;
     let mut progress = Progress {
         enabled: !options.quiet && std::io::stderr().is_terminal(),
         start: Instant::now(),
@@ -377,7 +380,11 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
         if !measured {
             target = target.min(t_measure);
         }
-        let info = solver.step((target - t).max(eps))?;
+        solver.prepare();
+        if let Some(g) = gauges.as_mut() {
+            g.record(&solver)?;
+        }
+        let info = solver.advance_stable((target - t).max(eps))?;
         let row = HistoryRow::from_energies(&info.energies, solver.step_count() - 1, info.dt);
         initial_energy.get_or_insert(row.total_j);
         if record {
@@ -391,6 +398,9 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
     }
     progress.finish();
     history.finish()?;
+    if let Some(g) = gauges {
+        g.finish()?;
+    }
 
     let mut report =
         MetricsReport::new(c.name.clone(), case.resolution.clone().unwrap_or_default());

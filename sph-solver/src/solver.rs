@@ -12,6 +12,11 @@
 //!
 //! The strain rate is thus taken from the half-step velocity, which makes the stress
 //! update second order and the scheme stable up to the usual Courant limit.
+//!
+//! A coupled run adds prescribed particles and external forces to step 5 and keeps
+//! checkpoints of the state ([`coupling`]).
+
+mod coupling;
 
 use std::time::Instant;
 
@@ -32,6 +37,8 @@ use crate::neighbours::{
 };
 use crate::particles::{Particles, build_particles};
 use crate::state::{Energies, Removed, Snapshot, StageTimes, StepInfo};
+use coupling::CouplingLoads;
+pub use coupling::SolverState;
 
 /// An SPH model and its explicit integrator.
 #[derive(Debug)]
@@ -56,6 +63,8 @@ pub struct Solver {
     step: u64,
     dt_prev: f64,
     removed: Removed,
+    /// Prescribed particles and external forces of a coupled run.
+    coupling: CouplingLoads,
     prepared: bool,
     times: StageTimes,
 }
@@ -234,6 +243,7 @@ impl Solver {
             step: 0,
             dt_prev: 0.0,
             removed: Removed::default(),
+            coupling: CouplingLoads::default(),
             prepared: false,
             times: StageTimes::default(),
         };
@@ -255,6 +265,11 @@ impl Solver {
 
     pub fn settings(&self) -> &SphSettings {
         &self.settings
+    }
+
+    /// The symmetry planes (mirrored ghosts are made across them).
+    pub fn symmetry(&self) -> &[SymmetryPlane] {
+        &self.symmetry
     }
 
     /// Accumulated wall time per stage.
@@ -504,7 +519,9 @@ impl Solver {
         }
     }
 
-    /// Kick and drift from step n to n + 1 with the prepared accelerations.
+    /// Kick and drift from step n to n + 1 with the prepared accelerations, plus the
+    /// external forces (cleared afterwards); prescribed particles take their prescribed
+    /// velocity instead of the kick.
     pub fn advance(&mut self, dt: f64) -> Result<StepInfo, SphError> {
         if !self.prepared {
             self.prepare();
@@ -513,7 +530,7 @@ impl Solver {
         let clock = Instant::now();
         let n = self.particles.len();
         let dt_kick = 0.5 * (self.dt_prev + dt);
-        let forces = &self.forces;
+        let (forces, coupling) = (&self.forces, &self.coupling);
         self.kinetic_scratch.resize(n, 0.0);
         let p = &mut self.particles;
         let (mass, active) = (&p.mass, &p.active);
@@ -538,8 +555,14 @@ impl Solver {
                         *ke = 0.0;
                         return;
                     }
+                    *a = coupling.acceleration(i, forces[i].acceleration, mass[i]);
+                    if let Some(u) = coupling.prescribed_velocity(i) {
+                        *v = u;
+                        *x = add3(*x, dt, u);
+                        *ke = 0.0;
+                        return;
+                    }
                     let v_old = *v;
-                    *a = forces[i].acceleration;
                     *v = add3(*v, dt_kick, *a);
                     *x = add3(*x, dt, *v);
                     let vm = [
@@ -562,8 +585,9 @@ impl Solver {
                 .mass
                 .iter()
                 .zip(&self.particles.active)
-                .filter(|(_, a)| **a)
-                .map(|(m, _)| m)
+                .enumerate()
+                .filter(|(i, (_, a))| **a && !self.coupling.is_prescribed(*i))
+                .map(|(_, (m, _))| m)
                 .sum::<f64>()
                 + self.removed.mass,
             active: self.active_count(),
@@ -571,6 +595,7 @@ impl Solver {
         self.apply_symmetry_planes();
         self.check_finite()?;
         self.deactivate_outside_box();
+        self.coupling.clear_forces();
         let max_neighbours = self.forces.iter().map(|r| r.neighbours).max().unwrap_or(0);
         self.time += dt;
         self.step += 1;
@@ -586,6 +611,15 @@ impl Solver {
     /// One whole step with the stable dt, capped at `dt_cap`.
     pub fn step(&mut self, dt_cap: f64) -> Result<StepInfo, SphError> {
         self.prepare();
+        self.advance_stable(dt_cap)
+    }
+
+    /// [`advance`](Self::advance) with the stable dt capped at `dt_cap` (after
+    /// [`prepare`](Self::prepare), which it calls if needed).
+    pub fn advance_stable(&mut self, dt_cap: f64) -> Result<StepInfo, SphError> {
+        if !self.prepared {
+            self.prepare();
+        }
         let dt = self.stable_dt().min(dt_cap);
         if !(dt > 0.0 && dt.is_finite()) {
             return Err(SphError::Setup(format!(
@@ -596,12 +630,13 @@ impl Solver {
         self.advance(dt)
     }
 
-    /// Momentum of active plus removed material (kg m/s), at the half step velocities.
+    /// Momentum of active plus removed material (kg m/s), at the half step velocities;
+    /// prescribed particles are left out (their motion is whatever prescribes it).
     pub fn momentum(&self) -> [f64; 3] {
         let p = &self.particles;
         let mut m = self.removed.momentum;
         for i in 0..p.len() {
-            if p.active[i] {
+            if p.active[i] && !self.coupling.is_prescribed(i) {
                 for k in 0..3 {
                     m[k] += p.mass[i] * p.velocity[i][k];
                 }
@@ -610,7 +645,8 @@ impl Solver {
         m
     }
 
-    /// Reflects particles that crossed a symmetry plane back onto the material side.
+    /// Reflects particles that crossed a symmetry plane back onto the material side
+    /// (prescribed particles follow their prescription).
     fn apply_symmetry_planes(&mut self) {
         let p = &mut self.particles;
         for plane in &self.symmetry {
@@ -620,7 +656,7 @@ impl Solver {
                     Side::Above => p.position[i][k] < plane.position,
                     Side::Below => p.position[i][k] > plane.position,
                 };
-                if crossed && p.active[i] {
+                if crossed && p.active[i] && !self.coupling.is_prescribed(i) {
                     p.position[i][k] = 2.0 * plane.position - p.position[i][k];
                     p.velocity[i][k] = -p.velocity[i][k];
                 }
@@ -665,11 +701,13 @@ impl Solver {
         Ok(())
     }
 
+    /// Deactivates the particles outside the deactivation box, except prescribed ones
+    /// (whatever prescribes them carries their mass).
     fn deactivate_outside_box(&mut self) {
         let Some(b) = &self.deactivation else { return };
         let p = &mut self.particles;
         for i in 0..p.len() {
-            if !p.active[i] {
+            if !p.active[i] || self.coupling.is_prescribed(i) {
                 continue;
             }
             let x = p.position[i];
@@ -701,6 +739,7 @@ impl Solver {
             .collect();
         if order.len() <= n as usize {
             self.particles.permute(&order);
+            self.coupling.permute(&order);
         }
     }
 

@@ -13,18 +13,23 @@ pub struct Removed {
     pub internal: f64,
 }
 
-/// Global balances at one instant (J, kg m/s, kg).
+/// Global balances at one instant (J, kg m/s, kg). Prescribed particles (coupled
+/// slaves, see [`crate::Solver::prescribe`]) count in `internal` and `active` only:
+/// their mass, momentum and kinetic energy are the structure's that carries them.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energies {
     pub time: f64,
+    /// Kinetic energy of the free active particles.
     pub kinetic: f64,
+    /// Internal energy of all active particles.
     pub internal: f64,
     /// Kinetic plus internal energy of deactivated material.
     pub removed: f64,
-    /// Momentum of active plus removed material.
+    /// Momentum of the free active plus removed material.
     pub momentum: [f64; 3],
-    /// Mass of active plus removed material.
+    /// Mass of the free active plus removed material.
     pub mass: f64,
+    /// Active particles, prescribed ones included.
     pub active: usize,
 }
 

@@ -19,6 +19,7 @@
 //! any other value replaces what was there. Keys absent from the file may be set as long
 //! as the schema has them.
 
+pub mod coupling;
 pub mod fem;
 mod keypath;
 mod overrides;
@@ -433,6 +434,9 @@ fn refine_case(
         "wave_speed" => from_tree::<WaveSpeedSettings>(table).err(),
         "gauge_wave" => from_tree::<GaugeWaveSettings>(table).err(),
         "taylor_bar" => from_tree::<TaylorBarSettings>(table).err(),
+        "interface_pulse" => from_tree::<InterfacePulseSettings>(table).err(),
+        "interface_shock" => from_tree::<InterfaceShockSettings>(table).err(),
+        "wall_impact" => from_tree::<WallImpactSettings>(table).err(),
         _ => None,
     }
 }

@@ -32,6 +32,12 @@ pub struct Case {
     /// Material leaving this box is deactivated and its energy counted as removed.
     #[serde(default)]
     pub deactivation_box: Option<Aabb>,
+    /// SPH–FE interfaces of a coupled case.
+    #[serde(default)]
+    pub interfaces: Vec<crate::coupling::Interface>,
+    /// A scripted partner standing in for the solver the case does not model.
+    #[serde(default)]
+    pub mock: Option<crate::coupling::MockPartner>,
     /// What to measure at the measurement time.
     pub metrics: MetricsSettings,
     /// Named presets: each maps dotted key paths to values, applied like `--set`.
@@ -92,6 +98,8 @@ pub struct SphSettings {
     pub reorder_interval: usize,
     /// Normalisation of the kernel gradient (see [`GradientNormalisation`]).
     pub gradient_normalisation: GradientNormalisation,
+    /// Named points whose kernel-weighted stress and velocity go to `gauges.csv`.
+    pub gauges: Vec<crate::coupling::SphGauge>,
 }
 
 /// How the kernel gradient is normalised.
@@ -124,6 +132,7 @@ impl Default for SphSettings {
             artificial_stress_exponent: 4.0,
             reorder_interval: 10,
             gradient_normalisation: GradientNormalisation::Lattice,
+            gauges: Vec::new(),
         }
     }
 }
@@ -249,6 +258,52 @@ pub enum MetricsSettings {
     GaugeWave(GaugeWaveSettings),
     /// Taylor anvil test: `final_length_mm`, `footprint_diameter_mm`.
     TaylorBar(TaylorBarSettings),
+    /// A smooth pulse crossing an SPH–FE interface: `reflection_coefficient`,
+    /// `transmission_coefficient`, `arrival_time_error_pct`.
+    InterfacePulse(InterfacePulseSettings),
+    /// A shock carried through an interface into an FE part: `shock_pressure_gpa`,
+    /// `shock_speed_km_s` in `target`.
+    InterfaceShock(InterfaceShockSettings),
+    /// An SPH projectile against a wall: `momentum_ratio` (final over initial momentum
+    /// along the axis), `max_penetration_mm`.
+    WallImpact(WallImpactSettings),
+}
+
+/// Interface-pulse metrics. The pulse runs along `axis` from the SPH part into the FE
+/// part. `sph_gauge` (a `[[sph.gauges]]` name) sees the incident pulse and, later, any
+/// reflection; `fe_gauge` (a `[[fem.gauges]]` name) the transmitted pulse.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InterfacePulseSettings {
+    /// SPH part whose material and initial pulse give the exact answers.
+    pub sph_part: String,
+    pub sph_gauge: String,
+    pub fe_gauge: String,
+    #[serde(default = "default_axis")]
+    pub axis: Axis,
+}
+
+/// Shock metrics of an FE part loaded through an interface; distances are measured
+/// from the part's face on the interface side (its lowest face along `axis`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InterfaceShockSettings {
+    pub target: String,
+    #[serde(default = "default_axis")]
+    pub axis: Axis,
+    /// Time (s) at which the shock enters `target`; measured at contact + measure/2 and
+    /// contact + measure.
+    #[serde(default)]
+    pub contact_time: Option<f64>,
+}
+
+/// Wall-impact metrics of an SPH projectile.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallImpactSettings {
+    pub projectile: String,
+    #[serde(default = "default_axis")]
+    pub axis: Axis,
 }
 
 /// Gauge-based wave metrics: the pulse peak passes gauge `near`, then gauge `far`

@@ -117,7 +117,10 @@ fn contact_time(case: &Case) -> Option<(f64, KeyPath)> {
     let t = match &case.metrics {
         MetricsSettings::DebrisCloud(m) => m.contact_time,
         MetricsSettings::Shock(m) => m.contact_time,
+        MetricsSettings::InterfaceShock(m) => m.contact_time,
         MetricsSettings::WaveSpeed(_)
+        | MetricsSettings::InterfacePulse(_)
+        | MetricsSettings::WallImpact(_)
         | MetricsSettings::GaugeWave(_)
         | MetricsSettings::TaylorBar(_) => None,
     }?;
@@ -299,6 +302,8 @@ fn check_metrics(case: &Case, c: &Checker<'_, '_>) -> Check {
         .iter()
         .flat_map(|f| f.gauges.iter().map(|g| g.name.as_str()))
         .collect();
+    let sph_gauges: Vec<&str> = case.sph.gauges.iter().map(|g| g.name.as_str()).collect();
+    let sph_parts: Vec<&str> = case.parts.iter().map(|p| p.name.as_str()).collect();
     let key = |k: &str| KeyPath::keys(&["metrics", k]);
     let named = |what: &str, list: &[&str], k: &str, name: &str| -> Check {
         c.ensure(list.contains(&name), &key(k), || {
@@ -348,6 +353,79 @@ fn check_metrics(case: &Case, c: &Checker<'_, '_>) -> Check {
             distinct("far", &m.far, "near", &m.near)?;
         }
         MetricsSettings::TaylorBar(m) => part("part", &m.part)?,
+        MetricsSettings::InterfacePulse(m) => {
+            named("SPH part", &sph_parts, "sph_part", &m.sph_part)?;
+            named("SPH gauge", &sph_gauges, "sph_gauge", &m.sph_gauge)?;
+            gauge("fe_gauge", &m.fe_gauge)?;
+        }
+        MetricsSettings::InterfaceShock(m) => part("target", &m.target)?,
+        MetricsSettings::WallImpact(m) => {
+            named("SPH part", &sph_parts, "projectile", &m.projectile)?
+        }
+    }
+    check_interfaces(case, c, &sph_parts)
+}
+
+fn check_interfaces(case: &Case, c: &Checker<'_, '_>, sph_parts: &[&str]) -> Check {
+    use crate::coupling::Interface;
+    for (i, interface) in case.interfaces.iter().enumerate() {
+        let base = KeyPath::default().k("interfaces").i(i);
+        let sph_part = |k: &str, name: &str| -> Check {
+            c.ensure(sph_parts.contains(&name), &base.k(k), || {
+                format!(
+                    "no SPH part named `{name}`; SPH parts: {}",
+                    if sph_parts.is_empty() {
+                        "none".to_owned()
+                    } else {
+                        sph_parts.join(", ")
+                    }
+                )
+            })
+        };
+        match interface {
+            Interface::Tied(t) => {
+                sph_part("sph_part", &t.sph_part)?;
+                c.box_bounds(&t.slaves.min, &t.slaves.max, &base.k("slaves"))?;
+                if let Some(tol) = t.tolerance {
+                    c.positive(tol, &base.k("tolerance"), " (m)")?;
+                }
+            }
+            Interface::Penalty(p) => {
+                for (j, name) in p.sph_parts.iter().enumerate() {
+                    sph_part(&format!("sph_parts[{j}]"), name)?;
+                }
+                if let Some(tol) = p.tolerance {
+                    c.positive(tol, &base.k("tolerance"), " (m)")?;
+                }
+                c.ensure(
+                    p.stiffness_scale > 0.0 && p.stiffness_scale <= 0.5,
+                    &base.k("stiffness_scale"),
+                    || {
+                        format!(
+                            "must lie in (0, 0.5] (ω dt = √scale stays well inside the \
+                             explicit limit 2), got {}",
+                            p.stiffness_scale
+                        )
+                    },
+                )?;
+                c.ensure((0.0..=1.0).contains(&p.damping), &base.k("damping"), || {
+                    format!(
+                        "must lie in [0, 1] (fraction of critical), got {}",
+                        p.damping
+                    )
+                })?;
+                match (&p.slaves, p.bonded) {
+                    (Some(b), true) => c.box_bounds(&b.min, &b.max, &base.k("slaves"))?,
+                    (None, true) => {
+                        return c.fail(
+                            &base.k("bonded"),
+                            "a bonded penalty interface needs `slaves`, the box of bonded particles",
+                        );
+                    }
+                    _ => {}
+                }
+            }
+        }
     }
     Ok(())
 }

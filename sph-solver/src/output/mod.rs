@@ -1,11 +1,12 @@
 //! Output writers (DESIGN.md, "Outputs"): ParaView series of particle frames
-//! ([`vtk`]), the `history.csv` time series ([`history`]), `metrics.json` and
-//! `report.md` ([`report`]).
+//! ([`vtk`]), the `history.csv` time series ([`history`]), the `gauges.csv` rows of the
+//! SPH gauges ([`gauges`]), `metrics.json` and `report.md` ([`report`]).
 //!
 //! Files that a reader may pick up while the run goes on (frames, the `.pvd`
 //! collection, `metrics.json`, `report.md`) are written to a temporary sibling and
 //! renamed into place, so an interrupted run never leaves a half-written one.
 
+pub mod gauges;
 pub mod history;
 pub mod report;
 pub mod vtk;
@@ -13,6 +14,7 @@ pub mod vtk;
 use std::io;
 use std::path::{Path, PathBuf};
 
+pub use gauges::GaugeWriter;
 pub use history::{HistoryRow, HistoryWriter, RemovedTotals};
 pub use report::{EnergyBalance, MetricsReport, error_pct, render_report_md, write_report_md};
 pub use vtk::{FrameSummary, ParaviewSeries, write_vtp};

@@ -1,0 +1,351 @@
+//! The hvi-cosim coupling protocol.
+//!
+//! A coupled run has one *master* (the coupler) and one *participant* per solver, in
+//! the spirit of an FMI co-simulation component: the master initialises every
+//! participant, learns its interface, tells it which of its records are coupled, and
+//! then drives it step by step in lockstep. Every message is a [`Header`] and a slice
+//! of [`Record`]s; both are `#[repr(C)]` plain data, so the same bytes travel over
+//! crossbeam channels between threads ([`threads`]) and over iceoryx2 shared memory
+//! between processes ([`shm`]).
+//!
+//! One step n, seen from the master:
+//! 1. [`MessageKind::Prepare`] to every participant: each computes its internal forces
+//!    at tⁿ and answers [`MessageKind::Report`] with its stable time step and its
+//!    interface records at tⁿ.
+//! 2. The master agrees dt = min of the proposals, maps the interface (tied: slave
+//!    forces to master nodes; penalty: contact forces), and sends
+//!    [`MessageKind::Advance`] with dt and the records to apply, first to the structure
+//!    (it answers with its new interface kinematics), then to the particles.
+//! 3. Each answers [`MessageKind::Advanced`] with its records and energy summary.
+//!
+//! The headers carry the step number, so a message of the wrong step, kind or protocol
+//! version is an error that stops the run.
+pub mod serve;
+pub mod shm;
+pub mod threads;
+
+use std::time::Duration;
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Version of this protocol; a partner of another version is refused at the handshake.
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// Bytes of free text in a header (error messages, partner names).
+pub const TEXT_LEN: usize = 192;
+
+/// What a message is. Master → participant: `Initialise`, `Couple`, `Prepare`,
+/// `Advance`, `Checkpoint`, `Restore`, `Finalise`. Participant → master: `Interface`,
+/// `Coupled`, `Report`, `Advanced`, `Done`, and `Failed` in answer to anything.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MessageKind {
+    Initialise = 1,
+    Interface = 2,
+    Couple = 3,
+    Coupled = 4,
+    Prepare = 5,
+    Report = 6,
+    Advance = 7,
+    Advanced = 8,
+    Checkpoint = 9,
+    Restore = 10,
+    Finalise = 11,
+    Done = 12,
+    Failed = 13,
+}
+
+impl MessageKind {
+    /// The kind with wire code `code`, if any.
+    pub fn from_code(code: u32) -> Option<Self> {
+        use MessageKind::*;
+        [
+            Initialise, Interface, Couple, Coupled, Prepare, Report, Advance, Advanced, Checkpoint,
+            Restore, Finalise, Done, Failed,
+        ]
+        .into_iter()
+        .find(|k| *k as u32 == code)
+    }
+}
+
+/// What a participant is on the interface.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// Particles (SPH, or a scripted load history standing in for it).
+    Particles = 1,
+    /// A structure with nodes and faces (FE, or a mocked wall).
+    Structure = 2,
+}
+
+impl Role {
+    pub fn from_code(code: u32) -> Option<Self> {
+        match code {
+            1 => Some(Role::Particles),
+            2 => Some(Role::Structure),
+            _ => None,
+        }
+    }
+}
+
+/// Energy and momentum a participant reports with each step (J, kg m/s), for the
+/// coupled run's history and energy balance.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+pub struct Summary {
+    pub kinetic: f64,
+    pub internal: f64,
+    /// Hourglass energy (FE); zero for particles.
+    pub hourglass: f64,
+    /// Energy that left the model (deactivated particles, eroded elements).
+    pub removed: f64,
+    pub momentum: [f64; 3],
+    /// Active particles or elements.
+    pub active: u64,
+}
+
+/// Header of every message.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+pub struct Header {
+    pub protocol_version: u32,
+    /// [`MessageKind`] code.
+    pub kind: u32,
+    /// Step the message belongs to (the step being taken, n → n + 1).
+    pub step: u64,
+    /// Time tⁿ (s).
+    pub time: f64,
+    /// Time step (s): the proposal in a `Report`, the agreed step in an `Advance`.
+    pub dt: f64,
+    /// Number of records that follow.
+    pub count: u64,
+    /// `Interface` from a structure: how many of the records are face corners (four per
+    /// face, after the node records); zero otherwise.
+    pub face_corners: u64,
+    /// `Interface` from a structure: how many face groups follow the corners (one
+    /// record each, `id` = its number of faces); zero otherwise.
+    pub face_groups: u64,
+    /// 0: ok; otherwise the message is a failure and `text` says why.
+    pub status: u32,
+    /// [`Role`] code of the sender (participants) or 0 (master).
+    pub role: u32,
+    pub summary: Summary,
+    /// UTF-8 text, zero padded: the participant's name in `Interface`, the reason in
+    /// `Failed`.
+    pub text: [u8; TEXT_LEN],
+}
+
+impl Header {
+    /// A header of `kind` for `step` with everything else zero.
+    pub fn new(kind: MessageKind, step: u64) -> Self {
+        Self {
+            protocol_version: PROTOCOL_VERSION,
+            kind: kind as u32,
+            step,
+            time: 0.0,
+            dt: 0.0,
+            count: 0,
+            face_corners: 0,
+            face_groups: 0,
+            status: 0,
+            role: 0,
+            summary: Summary::default(),
+            text: [0; TEXT_LEN],
+        }
+    }
+
+    /// The message kind, if the code is known.
+    pub fn message_kind(&self) -> Option<MessageKind> {
+        MessageKind::from_code(self.kind)
+    }
+
+    /// Writes `text` (cut at [`TEXT_LEN`] bytes on a character boundary).
+    pub fn set_text(&mut self, text: &str) {
+        let mut end = text.len().min(TEXT_LEN);
+        while !text.is_char_boundary(end) {
+            end -= 1;
+        }
+        self.text = [0; TEXT_LEN];
+        self.text[..end].copy_from_slice(&text.as_bytes()[..end]);
+    }
+
+    /// The text field up to its first zero byte.
+    pub fn text(&self) -> String {
+        let end = self.text.iter().position(|&b| b == 0).unwrap_or(TEXT_LEN);
+        String::from_utf8_lossy(&self.text[..end]).into_owned()
+    }
+}
+
+/// One interface record: a particle, a node or a face corner. Which fields mean what
+/// depends on the message:
+///
+/// | message | particles | structure |
+/// |---|---|---|
+/// | `Interface` | candidate particles: id, mass, position, velocity | nodes: id, mass, position, velocity; then 4 records per face (corner node ids in `id`, counter-clockwise seen from outside) |
+/// | `Couple` | slave (prescribed) particles: id | nodes with added mass: id, mass |
+/// | `Report` | id, mass, position, velocity (v^{n−½}), force (its own SPH sum at tⁿ) | id, mass, position, velocity |
+/// | `Advance` | id, velocity (prescribed, slaves), force (external, others) | id, force (external) |
+/// | `Advanced` | none | id, position (x^{n+1}), velocity (v^{n+½}) |
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+pub struct Record {
+    pub id: u64,
+    pub mass: f64,
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    pub force: [f64; 3],
+}
+
+/// A header and its records.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Message {
+    pub header: Header,
+    pub records: Vec<Record>,
+}
+
+impl Message {
+    /// A message of `kind` for `step` carrying `records`.
+    pub fn new(kind: MessageKind, step: u64, records: Vec<Record>) -> Self {
+        let mut header = Header::new(kind, step);
+        header.count = records.len() as u64;
+        Self { header, records }
+    }
+
+    /// A `Failed` answer for `step` with `reason`.
+    pub fn failure(step: u64, reason: &str) -> Self {
+        let mut m = Self::new(MessageKind::Failed, step, Vec::new());
+        m.header.status = 1;
+        m.header.set_text(reason);
+        m
+    }
+}
+
+/// What a participant offers at the interface, before step 0.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct InterfaceDescription {
+    /// Particles: the candidates for slaves and contact. Structure: the interface nodes.
+    pub records: Vec<Record>,
+    /// Structure only: the interface faces as four node ids each, counter-clockwise seen
+    /// from outside the structure (so the right-hand normal points out).
+    pub faces: Vec<[u64; 4]>,
+    /// Structure only: `faces` split into consecutive groups, one per `[[interfaces]]`
+    /// entry of the case in its order (the faces of that entry's `fe_segments`).
+    pub face_groups: Vec<u64>,
+}
+
+impl InterfaceDescription {
+    /// Packs the description into `Interface` records: nodes, then four corner records
+    /// per face (`id` = node id), then one record per face group (`id` = face count).
+    pub fn into_message(self, step: u64) -> Message {
+        let mut records = self.records;
+        for face in &self.faces {
+            records.extend(face.iter().map(|&id| Record {
+                id,
+                ..Record::default()
+            }));
+        }
+        records.extend(self.face_groups.iter().map(|&id| Record {
+            id,
+            ..Record::default()
+        }));
+        let mut m = Message::new(MessageKind::Interface, step, records);
+        m.header.face_corners = 4 * self.faces.len() as u64;
+        m.header.face_groups = self.face_groups.len() as u64;
+        m
+    }
+
+    /// Unpacks an `Interface` message; `None` when its counts do not add up.
+    pub fn from_message(m: &Message) -> Option<Self> {
+        let corners = usize::try_from(m.header.face_corners).ok()?;
+        let groups = usize::try_from(m.header.face_groups).ok()?;
+        let nodes = m.records.len().checked_sub(corners + groups)?;
+        if !corners.is_multiple_of(4) {
+            return None;
+        }
+        let faces: Vec<[u64; 4]> = m.records[nodes..nodes + corners]
+            .chunks_exact(4)
+            .map(|c| [c[0].id, c[1].id, c[2].id, c[3].id])
+            .collect();
+        let face_groups: Vec<u64> = m.records[nodes + corners..].iter().map(|r| r.id).collect();
+        if face_groups.iter().sum::<u64>() != faces.len() as u64 {
+            return None;
+        }
+        Some(Self {
+            records: m.records[..nodes].to_vec(),
+            faces,
+            face_groups,
+        })
+    }
+}
+
+/// What a participant reports after computing its forces at tⁿ.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Report {
+    /// Largest stable time step (s) the participant accepts for this step.
+    pub dt: f64,
+    pub records: Vec<Record>,
+}
+
+/// What a participant answers after advancing.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Advanced {
+    pub records: Vec<Record>,
+    /// Energies and momentum after the step.
+    pub summary: Summary,
+}
+
+/// A participant's failure, reported to the master as a `Failed` message.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct ParticipantError(pub String);
+
+impl ParticipantError {
+    pub fn new(message: impl Into<String>) -> Self {
+        Self(message.into())
+    }
+}
+
+/// A solver component seen by the coupler. The master calls the methods in this order:
+/// `initialise`, `couple`, then per step `prepare` and `advance`, and at the end
+/// `finalise`; `checkpoint` and `restore` between steps.
+pub trait Participant {
+    /// Short name used in messages (`sph-solver`, `fem-solver`, `mock-wall`).
+    fn name(&self) -> &str;
+    fn role(&self) -> Role;
+    /// The interface records (and faces) of this participant.
+    fn initialise(&mut self) -> Result<InterfaceDescription, ParticipantError>;
+    /// Which records are coupled: particles get their slave ids, the structure its
+    /// interface nodes with the slave mass they carry.
+    fn couple(&mut self, records: &[Record]) -> Result<(), ParticipantError>;
+    /// Internal forces at tⁿ; the stable step and the interface records.
+    fn prepare(&mut self) -> Result<Report, ParticipantError>;
+    /// Applies `records` (see [`Record`]) and advances by `dt`.
+    fn advance(&mut self, dt: f64, records: &[Record]) -> Result<Advanced, ParticipantError>;
+    /// Keeps the current state in memory.
+    fn checkpoint(&mut self) -> Result<(), ParticipantError>;
+    /// Returns to the last checkpoint.
+    fn restore(&mut self) -> Result<(), ParticipantError>;
+    /// Writes the participant's outputs.
+    fn finalise(&mut self) -> Result<(), ParticipantError>;
+}
+
+/// Why a message did not arrive or could not be sent.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TransportError {
+    #[error("{partner} sent nothing within {waited:?}")]
+    Timeout { partner: String, waited: Duration },
+    #[error("{partner} is gone ({reason})")]
+    PartnerGone { partner: String, reason: String },
+    #[error("transport to {partner}: {reason}")]
+    Failed { partner: String, reason: String },
+}
+
+/// One end of a bidirectional message link (master side or participant side).
+pub trait Channel: Send {
+    /// Who is at the other end.
+    fn partner(&self) -> &str;
+    /// Sends `message`; never silently overwrites an unread one.
+    fn send(&mut self, message: Message) -> Result<(), TransportError>;
+    /// Waits at most `deadline` for the next message, checking that the partner lives.
+    fn receive(&mut self, deadline: Duration) -> Result<Message, TransportError>;
+}

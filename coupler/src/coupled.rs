@@ -1,0 +1,243 @@
+//! `coupler run` for coupled cases: launch the partners, run the master, and write the
+//! run's metrics.json and report from what the master measured and what the partners
+//! wrote into their folders.
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+use hvi_case::{LoadedCase, MetricsSettings};
+use serde_json::{Value, json};
+
+use crate::launch::{LaunchSpec, Transport, launch};
+use crate::master::{CoupledRun, MasterOptions, run};
+use crate::output::Output;
+use crate::partner::CouplerError;
+
+/// What a finished coupled run gives back.
+#[derive(Clone, Debug)]
+pub struct CoupledSummary {
+    pub run: CoupledRun,
+    pub wall_s: f64,
+    pub json: Value,
+}
+
+/// Runs the coupled case `loaded` with its partners on `transport`.
+pub fn run_coupled(
+    loaded: &LoadedCase,
+    spec: &LaunchSpec,
+    transport: Transport,
+    options: &MasterOptions,
+) -> Result<CoupledSummary, CouplerError> {
+    let start = Instant::now();
+    let mut output = Output::new(&spec.out)?;
+    let failed = spec.out.join("FAILED");
+    let _ = std::fs::remove_file(&failed);
+    let result = (|| {
+        let mut launched = launch(loaded, spec, transport)?;
+        let measured = run(
+            loaded,
+            &mut launched.particles,
+            &mut launched.structure,
+            Some(&mut output),
+            options,
+        )?;
+        launched.finish();
+        Ok(measured)
+    })();
+    output.flush()?;
+    let measured = match result {
+        Ok(m) => m,
+        Err(e) => {
+            let _ = std::fs::write(&failed, format!("{e}\n"));
+            return Err(e);
+        }
+    };
+    let wall_s = start.elapsed().as_secs_f64();
+    let (metrics, mut reference) = measure(loaded, &measured, &spec.out)?;
+    for (k, v) in &loaded.case.reference {
+        reference.insert(k.clone(), *v);
+    }
+    let error_pct: BTreeMap<String, f64> = metrics
+        .iter()
+        .filter_map(|(k, v)| {
+            let r = reference.get(k)?;
+            (*r != 0.0).then(|| (k.clone(), 100.0 * (v - r) / r))
+        })
+        .collect();
+    let initial = measured.initial.unwrap_or_default();
+    let last = measured.last;
+    let e0 = initial.energy();
+    let json = json!({
+        "case": loaded.case.name,
+        "resolution": loaded.resolution,
+        "transport": match transport { Transport::Threads => "threads", Transport::Shm => "shm" },
+        "threads": spec.threads,
+        "partners": { "particles": crate::launch::players(loaded)?.0.name(), "structure": crate::launch::players(loaded)?.1.name() },
+        "t_end_s": measured.time,
+        "steps": measured.steps,
+        "wall_s": wall_s,
+        "particles": last.particles.active,
+        "elements": last.structure.active,
+        "interface": {
+            "candidate_particles": measured.particles,
+            "tied_slaves": measured.slaves,
+            "structure_nodes": measured.structure_nodes,
+            "work_j": measured.interface_work,
+            "impulse_n_s": measured.impulse,
+            "max_penetration_m": measured.max_penetration,
+            "max_bond_stretch_m": measured.max_bond_stretch,
+        },
+        "energy": {
+            "initial_j": e0,
+            "final_total_j": last.energy(),
+            "relative_error": measured.max_energy_error / measured.energy_scale.max(f64::MIN_POSITIVE),
+            "sph_kinetic_j": last.particles.kinetic,
+            "sph_internal_j": last.particles.internal,
+            "sph_removed_j": last.particles.removed,
+            "fe_kinetic_j": last.structure.kinetic,
+            "fe_internal_j": last.structure.internal,
+            "fe_hourglass_j": last.structure.hourglass,
+            "fe_eroded_j": last.structure.removed,
+            "penalty_j": last.interface,
+        },
+        "momentum": {
+            "initial": initial.momentum(),
+            "final": last.momentum(),
+        },
+        "metrics": metrics,
+        "reference": reference,
+        "error_pct": error_pct,
+    });
+    output.metrics(&json)?;
+    write_report(&spec.out, &json)?;
+    Ok(CoupledSummary {
+        run: measured,
+        wall_s,
+        json,
+    })
+}
+
+type Values = BTreeMap<String, f64>;
+
+/// The case's metrics: from the master's own measurements, the partners' gauge files,
+/// and the partners' metrics.json.
+fn measure(
+    loaded: &LoadedCase,
+    measured: &CoupledRun,
+    out: &Path,
+) -> Result<(Values, Values), CouplerError> {
+    let mut metrics = Values::new();
+    let mut reference = Values::new();
+    for sub in ["sph", "fem"] {
+        let path = out.join(sub).join("metrics.json");
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            let v: Value = serde_json::from_str(&text)
+                .map_err(|e| CouplerError::Setup(format!("{}: not JSON: {e}", path.display())))?;
+            for (key, into) in [("metrics", &mut metrics), ("reference", &mut reference)] {
+                if let Some(m) = v[key].as_object() {
+                    for (k, x) in m {
+                        if let Some(x) = x.as_f64() {
+                            into.insert(k.clone(), x);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    match &loaded.case.metrics {
+        MetricsSettings::InterfacePulse(m) => {
+            let pulse = crate::pulse::InterfacePulse::new(loaded, m)?;
+            let sph = crate::pulse::read_gauge(
+                &out.join("sph").join("gauges.csv"),
+                &format!(
+                    "{}_s{}{}",
+                    m.sph_gauge,
+                    axis_letter(m.axis),
+                    axis_letter(m.axis)
+                ),
+            )?;
+            let fe = crate::pulse::read_gauge(
+                &out.join("fem").join("gauges.csv"),
+                &format!(
+                    "{}.s{}{}_pa",
+                    m.fe_gauge,
+                    axis_letter(m.axis),
+                    axis_letter(m.axis)
+                ),
+            )?;
+            pulse.measure(&sph, &fe, &mut metrics, &mut reference);
+        }
+        MetricsSettings::WallImpact(m) => {
+            let k = m.axis.index();
+            let initial = measured.initial.unwrap_or_default().particles.momentum[k];
+            let last = measured.last.particles.momentum[k];
+            if initial != 0.0 {
+                metrics.insert("momentum_ratio".into(), last / initial);
+            }
+            metrics.insert("max_penetration_mm".into(), measured.max_penetration * 1e3);
+            if let Some(i) = loaded.part_index(&m.projectile) {
+                metrics.insert(
+                    "penetration_to_half_spacing".into(),
+                    measured.max_penetration / (0.5 * loaded.part_spacing(i)),
+                );
+                let total = measured.initial.unwrap_or_default().momentum()[k];
+                let now = measured.last.momentum()[k];
+                if total != 0.0 {
+                    metrics.insert("momentum_balance_error".into(), (now - total) / total);
+                }
+            }
+        }
+        _ => {}
+    }
+    Ok((metrics, reference))
+}
+
+fn axis_letter(a: hvi_case::Axis) -> char {
+    match a {
+        hvi_case::Axis::X => 'x',
+        hvi_case::Axis::Y => 'y',
+        hvi_case::Axis::Z => 'z',
+    }
+}
+
+/// `report.md`: the metrics against the reference, the energy balance, where the
+/// partners' outputs are.
+fn write_report(out: &Path, json: &Value) -> Result<(), CouplerError> {
+    let mut s = format!(
+        "# {} ({})\n\ntransport {}, {} steps to {:.3e} s, wall {:.1} s\n\n| metric | value | reference | error % |\n|---|---|---|---|\n",
+        json["case"].as_str().unwrap_or(""),
+        json["resolution"].as_str().unwrap_or("as written"),
+        json["transport"].as_str().unwrap_or(""),
+        json["steps"],
+        json["t_end_s"].as_f64().unwrap_or(0.0),
+        json["wall_s"].as_f64().unwrap_or(0.0),
+    );
+    if let Some(m) = json["metrics"].as_object() {
+        for (k, v) in m {
+            let r = json["reference"][k]
+                .as_f64()
+                .map(|r| format!("{r:.5}"))
+                .unwrap_or_default();
+            let e = json["error_pct"][k]
+                .as_f64()
+                .map(|e| format!("{e:+.2}"))
+                .unwrap_or_default();
+            s.push_str(&format!(
+                "| {k} | {:.5} | {r} | {e} |\n",
+                v.as_f64().unwrap_or(f64::NAN)
+            ));
+        }
+    }
+    s.push_str(&format!(
+        "\nEnergy balance: largest |E − E0| / E0 = {:.3e}; interface work {:.4e} J.\n\n\
+         Files: `history.csv` (both partners' energies), `interface.csv` (work and impulse \
+         through the interface per step), `sph/` and `fem/` (the partners' own series, \
+         history and gauges).\n",
+        json["energy"]["relative_error"]
+            .as_f64()
+            .unwrap_or(f64::NAN),
+        json["interface"]["work_j"].as_f64().unwrap_or(0.0),
+    ));
+    let path = out.join("report.md");
+    std::fs::write(&path, s).map_err(|e| CouplerError::io(&path, e))
+}

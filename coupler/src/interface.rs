@@ -1,0 +1,451 @@
+//! Interface mapping between particles and structure faces, all in the coupler (the
+//! solvers only expose records): tied slaves, bonded penalty ties and penalty contact.
+//!
+//! Indices: `particle` indexes the particle participant's candidate records, `node`
+//! the structure's interface node records, both in the order of their `Interface`
+//! messages (ascending id).
+use crate::geometry::{FaceGrid, Vec3, area, dot, norm, project, shape, sub};
+
+/// Why an interface cannot be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum InterfaceError {
+    #[error(
+        "interfaces[{interface}]: slave particle {id} at ({:.6}, {:.6}, {:.6}) m has no master face of `{segments}` within {tolerance:.3e} m (nearest {nearest})",
+        position[0], position[1], position[2]
+    )]
+    NoMaster {
+        interface: usize,
+        id: u64,
+        position: Vec3,
+        segments: String,
+        tolerance: f64,
+        nearest: String,
+    },
+    #[error("interfaces[{interface}]: {message}")]
+    Invalid { interface: usize, message: String },
+}
+
+/// A slave fixed to a face at parametric coordinates (ξ, η).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attachment {
+    pub particle: usize,
+    pub nodes: [usize; 4],
+    pub weights: [f64; 4],
+    /// Slave position minus its projection point at set-up (m), kept by the bonded tie.
+    pub offset: Vec3,
+}
+
+/// Face corners by node index.
+#[derive(Clone, Debug)]
+pub struct Faces {
+    pub nodes: Vec<[usize; 4]>,
+}
+
+impl Faces {
+    pub fn corners(&self, f: usize, positions: &[Vec3]) -> [Vec3; 4] {
+        self.nodes[f].map(|n| positions[n])
+    }
+}
+
+/// The master side of an interface: its faces, where their nodes are, and the name of
+/// the segment set they came from (for messages).
+#[derive(Clone, Copy, Debug)]
+pub struct Masters<'a> {
+    pub segments: &'a str,
+    pub faces: &'a Faces,
+    pub node_positions: &'a [Vec3],
+}
+
+/// Projects every particle of `slaves` onto its nearest face within `tolerance`.
+pub fn attach(
+    interface: usize,
+    slaves: &[usize],
+    particle_ids: &[u64],
+    particle_positions: &[Vec3],
+    masters: Masters<'_>,
+    tolerance: f64,
+) -> Result<Vec<Attachment>, InterfaceError> {
+    let Masters {
+        segments,
+        faces,
+        node_positions,
+    } = masters;
+    if faces.nodes.is_empty() {
+        return Err(InterfaceError::Invalid {
+            interface,
+            message: format!("the segment set `{segments}` has no faces"),
+        });
+    }
+    let corners: Vec<[Vec3; 4]> = (0..faces.nodes.len())
+        .map(|f| faces.corners(f, node_positions))
+        .collect();
+    let grid = FaceGrid::new(&corners, tolerance);
+    let mut out = Vec::with_capacity(slaves.len());
+    for &s in slaves {
+        let p = particle_positions[s];
+        let best = grid
+            .near(p)
+            .iter()
+            .map(|&f| (f as usize, project(&corners[f as usize], p)))
+            .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance).then(a.0.cmp(&b.0)));
+        match best {
+            Some((f, pr)) if pr.distance <= tolerance => out.push(Attachment {
+                particle: s,
+                nodes: faces.nodes[f],
+                weights: shape(pr.xi, pr.eta),
+                offset: sub(p, pr.point),
+            }),
+            _ => {
+                let nearest = corners
+                    .iter()
+                    .map(|c| project(c, p).distance)
+                    .fold(f64::INFINITY, f64::min);
+                return Err(InterfaceError::NoMaster {
+                    interface,
+                    id: particle_ids[s],
+                    position: p,
+                    segments: segments.to_owned(),
+                    tolerance,
+                    nearest: format!("{nearest:.3e} m away"),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Tied interface: the slaves' mass and forces go to the master nodes by the shape
+/// functions, and the master-node velocities come back to the slaves. With one dt for
+/// both solvers this is the monolithic central-difference update of the joined body.
+#[derive(Clone, Debug)]
+pub struct Tied {
+    pub slaves: Vec<Attachment>,
+}
+
+impl Tied {
+    /// mₐ += Σₛ Nₐ(ξₛ) mₛ, once before step 0.
+    pub fn add_mass(&self, particle_mass: &[f64], node_mass: &mut [f64]) {
+        for s in &self.slaves {
+            for a in 0..4 {
+                node_mass[s.nodes[a]] += s.weights[a] * particle_mass[s.particle];
+            }
+        }
+    }
+
+    /// Fₐ += Σₛ Nₐ fₛ with fₛ the slave's own SPH force at tⁿ.
+    pub fn add_forces(&self, particle_force: &[Vec3], node_force: &mut [Vec3]) {
+        for s in &self.slaves {
+            let f = particle_force[s.particle];
+            for a in 0..4 {
+                for k in 0..3 {
+                    node_force[s.nodes[a]][k] += s.weights[a] * f[k];
+                }
+            }
+        }
+    }
+
+    /// vₛ = Σₐ Nₐ vₐ^{n+½}, the slaves' prescribed velocities.
+    pub fn slave_velocities(&self, node_velocity: &[Vec3]) -> Vec<(usize, Vec3)> {
+        self.slaves
+            .iter()
+            .map(|s| {
+                let mut v = [0.0; 3];
+                for a in 0..4 {
+                    for k in 0..3 {
+                        v[k] += s.weights[a] * node_velocity[s.nodes[a]][k];
+                    }
+                }
+                (s.particle, v)
+            })
+            .collect()
+    }
+}
+
+/// Penalty spring constants for one step: k = scale · m* / dt² with m* the reduced mass
+/// of particle and face point (an infinite mass for a rigid face), so the spring's
+/// ω dt = √scale stays far inside the central-difference limit 2; c = 2ζ √(k m*).
+fn spring(scale: f64, damping: f64, dt: f64, particle_mass: f64, face_mass: f64) -> (f64, f64) {
+    let reduced = if face_mass.is_finite() {
+        particle_mass * face_mass / (particle_mass + face_mass)
+    } else {
+        particle_mass
+    };
+    let k = scale * reduced / (dt * dt);
+    (k, 2.0 * damping * (k * reduced).sqrt())
+}
+
+/// Kinematics of both sides at tⁿ (positions) and t^{n−½} (velocities).
+#[derive(Clone, Copy, Debug)]
+pub struct State<'a> {
+    pub particle_position: &'a [Vec3],
+    pub particle_velocity: &'a [Vec3],
+    pub particle_mass: &'a [f64],
+    pub node_position: &'a [Vec3],
+    pub node_velocity: &'a [Vec3],
+    pub node_mass: &'a [f64],
+}
+
+/// What a penalty evaluation did, for the interface figures and metrics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PenaltyStep {
+    /// Particle–face pairs in contact (or bonded pairs).
+    pub pairs: usize,
+    /// Deepest penetration (contact) or largest stretch (bonded) this step (m).
+    pub max_gap: f64,
+    /// Energy stored in the springs at tⁿ, ½ k g² summed (J).
+    pub stored: f64,
+    /// Power of the dampers, c ġ² summed (W): their dissipation is this times dt.
+    pub damping_power: f64,
+}
+
+fn interpolate(s: &Attachment, values: &[Vec3]) -> Vec3 {
+    let mut out = [0.0; 3];
+    for a in 0..4 {
+        for k in 0..3 {
+            out[k] += s.weights[a] * values[s.nodes[a]][k];
+        }
+    }
+    out
+}
+
+fn face_mass(s: &Attachment, node_mass: &[f64]) -> f64 {
+    (0..4).map(|a| s.weights[a] * node_mass[s.nodes[a]]).sum()
+}
+
+/// Applies f to the particle and −Nₐ f to the face nodes: equal and opposite.
+fn apply(s: &Attachment, f: Vec3, particle_force: &mut [Vec3], node_force: &mut [Vec3]) {
+    for k in 0..3 {
+        particle_force[s.particle][k] += f[k];
+    }
+    for a in 0..4 {
+        for k in 0..3 {
+            node_force[s.nodes[a]][k] -= s.weights[a] * f[k];
+        }
+    }
+}
+
+/// Bonded penalty tie: each slave is held to its projection point (plus its set-up
+/// offset) by a damped spring in every direction.
+#[derive(Clone, Debug)]
+pub struct Bonded {
+    pub slaves: Vec<Attachment>,
+    pub stiffness_scale: f64,
+    pub damping: f64,
+}
+
+impl Bonded {
+    pub fn add_forces(
+        &self,
+        dt: f64,
+        state: &State<'_>,
+        particle_force: &mut [Vec3],
+        node_force: &mut [Vec3],
+    ) -> PenaltyStep {
+        let mut step = PenaltyStep::default();
+        for s in &self.slaves {
+            let (k, c) = spring(
+                self.stiffness_scale,
+                self.damping,
+                dt,
+                state.particle_mass[s.particle],
+                face_mass(s, state.node_mass),
+            );
+            let anchor = interpolate(s, state.node_position);
+            let stretch = sub(sub(state.particle_position[s.particle], anchor), s.offset);
+            let rate = sub(
+                state.particle_velocity[s.particle],
+                interpolate(s, state.node_velocity),
+            );
+            let f = std::array::from_fn(|i| -k * stretch[i] - c * rate[i]);
+            apply(s, f, particle_force, node_force);
+            step.pairs += 1;
+            step.max_gap = step.max_gap.max(norm(stretch));
+            step.stored += 0.5 * k * dot(stretch, stretch);
+            step.damping_power += c * dot(rate, rate);
+        }
+        step
+    }
+}
+
+/// Node-to-surface penalty contact: a particle closer than `thickness` to the outer
+/// side of a face (its lattice half-spacing, the particle's extent) is pushed out
+/// along the face normal; no adhesion.
+#[derive(Clone, Debug)]
+pub struct Contact {
+    pub particles: Vec<usize>,
+    pub faces: Faces,
+    /// Particle half-extent (m): contact starts when the centre is this close.
+    pub thickness: f64,
+    pub stiffness_scale: f64,
+    pub damping: f64,
+}
+
+impl Contact {
+    pub fn add_forces(
+        &self,
+        dt: f64,
+        state: &State<'_>,
+        particle_force: &mut [Vec3],
+        node_force: &mut [Vec3],
+    ) -> PenaltyStep {
+        let corners: Vec<[Vec3; 4]> = (0..self.faces.nodes.len())
+            .map(|f| self.faces.corners(f, state.node_position))
+            .collect();
+        let mut step = PenaltyStep::default();
+        if corners.is_empty() {
+            return step;
+        }
+        let grid = FaceGrid::new(&corners, self.thickness);
+        for &i in &self.particles {
+            let p = state.particle_position[i];
+            // The nearest face whose outer side the particle is within `thickness` of.
+            let best = grid
+                .near(p)
+                .iter()
+                .map(|&f| (f as usize, project(&corners[f as usize], p)))
+                .filter(|(_, pr)| pr.distance <= self.thickness)
+                .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance).then(a.0.cmp(&b.0)));
+            let Some((f, pr)) = best else { continue };
+            let gap = dot(sub(p, pr.point), pr.normal) - self.thickness;
+            if gap >= 0.0 {
+                continue;
+            }
+            let s = Attachment {
+                particle: i,
+                nodes: self.faces.nodes[f],
+                weights: shape(pr.xi, pr.eta),
+                offset: [0.0; 3],
+            };
+            let (k, c) = spring(
+                self.stiffness_scale,
+                self.damping,
+                dt,
+                state.particle_mass[i],
+                face_mass(&s, state.node_mass),
+            );
+            let rate = dot(
+                sub(
+                    state.particle_velocity[i],
+                    interpolate(&s, state.node_velocity),
+                ),
+                pr.normal,
+            );
+            let magnitude = (-k * gap - c * rate).max(0.0);
+            apply(
+                &s,
+                pr.normal.map(|n| magnitude * n),
+                particle_force,
+                node_force,
+            );
+            step.pairs += 1;
+            step.max_gap = step.max_gap.max(-gap);
+            step.stored += 0.5 * k * gap * gap;
+            if magnitude > 0.0 {
+                step.damping_power += c * rate * rate;
+            }
+        }
+        step
+    }
+}
+
+/// Total area of the faces at `positions` (m²).
+pub fn total_area(faces: &Faces, positions: &[Vec3]) -> f64 {
+    (0..faces.nodes.len())
+        .map(|f| area(&faces.corners(f, positions)))
+        .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> (Faces, Vec<Vec3>) {
+        (
+            Faces {
+                nodes: vec![[0, 1, 2, 3]],
+            },
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
+        )
+    }
+
+    #[test]
+    fn tied_mapping_conserves_mass_and_force_and_interpolates_velocity() {
+        let (faces, x) = square();
+        let p = vec![[0.25, 0.6, 0.05], [0.9, 0.1, 0.05]];
+        let masters = Masters {
+            segments: "s",
+            faces: &faces,
+            node_positions: &x,
+        };
+        let tied = Tied {
+            slaves: attach(0, &[0, 1], &[7, 8], &p, masters, 0.1).unwrap(),
+        };
+        let mut m = vec![0.0; 4];
+        tied.add_mass(&[2.0, 3.0], &mut m);
+        assert!((m.iter().sum::<f64>() - 5.0).abs() < 1e-15);
+        let mut f = vec![[0.0; 3]; 4];
+        tied.add_forces(&[[1.0, 2.0, 3.0], [-4.0, 0.5, 1.0]], &mut f);
+        for k in 0..3 {
+            let total: f64 = f.iter().map(|v| v[k]).sum();
+            assert!((total - [-3.0, 2.5, 4.0][k]).abs() < 1e-14);
+        }
+        // A rigid translation of the face moves every slave with it.
+        let v = tied.slave_velocities(&[[1.0, -2.0, 0.5]; 4]);
+        for (_, vs) in v {
+            for k in 0..3 {
+                assert!((vs[k] - [1.0, -2.0, 0.5][k]).abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn a_slave_without_a_face_in_reach_is_refused_with_its_id() {
+        let (faces, x) = square();
+        let masters = Masters {
+            segments: "bar.zmin",
+            faces: &faces,
+            node_positions: &x,
+        };
+        let err = attach(2, &[0], &[42], &[[0.5, 0.5, 0.3]], masters, 0.1)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("interfaces[2]") && err.contains("42") && err.contains("bar.zmin"));
+    }
+
+    #[test]
+    fn contact_forces_are_equal_and_opposite_and_push_out() {
+        let (faces, x) = square();
+        let contact = Contact {
+            particles: vec![0],
+            faces,
+            thickness: 0.1,
+            stiffness_scale: 0.1,
+            damping: 0.0,
+        };
+        let state = State {
+            particle_position: &[[0.5, 0.5, 0.05]],
+            particle_velocity: &[[0.0, 0.0, -1.0]],
+            particle_mass: &[1.0],
+            node_position: &x,
+            node_velocity: &[[0.0; 3]; 4],
+            node_mass: &[f64::INFINITY; 4],
+        };
+        let mut fp = vec![[0.0; 3]];
+        let mut fnode = vec![[0.0; 3]; 4];
+        let step = contact.add_forces(1e-3, &state, &mut fp, &mut fnode);
+        assert_eq!(step.pairs, 1);
+        assert!((step.max_gap - 0.05).abs() < 1e-15);
+        assert!(fp[0][2] > 0.0);
+        // k = 0.1 · 1 / 1e-6 = 1e5 N/m, times 0.05 m.
+        assert!((fp[0][2] - 5e3).abs() < 1e-9);
+        for k in 0..3 {
+            let total: f64 = fnode.iter().map(|f| f[k]).sum::<f64>() + fp[0][k];
+            assert!(total.abs() < 1e-12);
+        }
+    }
+}

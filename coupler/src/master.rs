@@ -1,0 +1,587 @@
+//! The master algorithm: handshake, interface set-up, and the lockstep step loop of
+//! DESIGN.md (Coupling): Prepare both → agree dt → map loads → advance the structure →
+//! interpolate kinematics → advance the particles.
+use std::collections::HashMap;
+use std::io::IsTerminal;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use hvi_case::coupling::{Interface, MockPartner};
+use hvi_case::{Aabb, LoadedCase};
+use hvi_protocol::{InterfaceDescription, Message, MessageKind, Record, Role, Summary};
+
+use crate::geometry::Vec3;
+use crate::interface::{
+    Bonded, Contact, Faces, InterfaceError, Masters, PenaltyStep, State, Tied, attach,
+};
+use crate::output::{HistoryRow, Output};
+use crate::partner::{CouplerError, Partner};
+
+/// How the master runs.
+#[derive(Clone, Debug)]
+pub struct MasterOptions {
+    /// Progress line on a terminal.
+    pub progress: bool,
+    /// Set from outside (Ctrl-C) to stop the run cleanly between steps.
+    pub stop: Arc<AtomicBool>,
+}
+
+/// Everything the coupled run measured, for metrics.json and the tests.
+#[derive(Clone, Debug, Default)]
+pub struct CoupledRun {
+    pub steps: u64,
+    pub time: f64,
+    pub particles: usize,
+    pub slaves: usize,
+    pub structure_nodes: usize,
+    pub initial: Option<Totals>,
+    pub last: Totals,
+    /// Largest |E − E₀| over the run (J).
+    pub max_energy_error: f64,
+    /// Energy scale of the balance: the larger of |E₀| and the largest kinetic plus
+    /// internal energy seen (J); a run that starts at rest is judged against the latter.
+    pub energy_scale: f64,
+    /// Work done on the structure through the interface (J).
+    pub interface_work: f64,
+    /// Impulse delivered to the structure through the interface (N s): forces at tⁿ
+    /// over the kick span ½(dt_prev + dt) of the central-difference update.
+    pub impulse: Vec3,
+    /// Deepest contact penetration (m).
+    pub max_penetration: f64,
+    /// Largest bonded-spring stretch (m).
+    pub max_bond_stretch: f64,
+    /// Time of first contact (s), when a contact interface touched.
+    pub first_contact: Option<f64>,
+}
+
+/// The two partners' summaries after a step, and the interface's own energy.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Totals {
+    pub time: f64,
+    pub particles: Summary,
+    pub structure: Summary,
+    /// Energy in the penalty springs plus what their dampers dissipated so far (J).
+    pub interface: f64,
+}
+
+impl Totals {
+    /// Kinetic + internal + hourglass + removed energy of both, plus the interface's (J).
+    pub fn energy(&self) -> f64 {
+        let e = |s: &Summary| s.kinetic + s.internal + s.hourglass + s.removed;
+        e(&self.particles) + e(&self.structure) + self.interface
+    }
+
+    pub fn momentum(&self) -> Vec3 {
+        std::array::from_fn(|k| self.particles.momentum[k] + self.structure.momentum[k])
+    }
+}
+
+/// The particle side of the interface, as arrays over the candidate records.
+struct ParticleSide {
+    ids: Vec<u64>,
+    mass: Vec<f64>,
+    position: Vec<Vec3>,
+    velocity: Vec<Vec3>,
+    force: Vec<Vec3>,
+}
+
+impl ParticleSide {
+    fn new(records: &[Record]) -> Self {
+        let mut s = Self {
+            ids: records.iter().map(|r| r.id).collect(),
+            mass: Vec::new(),
+            position: Vec::new(),
+            velocity: Vec::new(),
+            force: Vec::new(),
+        };
+        s.update(records);
+        s
+    }
+
+    fn update(&mut self, records: &[Record]) {
+        self.mass = records.iter().map(|r| r.mass).collect();
+        self.position = records.iter().map(|r| r.position).collect();
+        self.velocity = records.iter().map(|r| r.velocity).collect();
+        self.force = records.iter().map(|r| r.force).collect();
+    }
+
+    fn inside(&self, b: &Aabb) -> Vec<usize> {
+        (0..self.ids.len())
+            .filter(|&i| {
+                (0..3).all(|k| self.position[i][k] >= b.min[k] && self.position[i][k] <= b.max[k])
+            })
+            .collect()
+    }
+}
+
+/// The structure side: node arrays and the face groups, one per interface.
+struct StructureSide {
+    ids: Vec<u64>,
+    mass: Vec<f64>,
+    position: Vec<Vec3>,
+    velocity: Vec<Vec3>,
+    groups: Vec<Faces>,
+}
+
+impl StructureSide {
+    fn new(d: &InterfaceDescription, partner: &str) -> Result<Self, CouplerError> {
+        let index: HashMap<u64, usize> = d
+            .records
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (r.id, i))
+            .collect();
+        let mut faces = Vec::with_capacity(d.faces.len());
+        for f in &d.faces {
+            let mut nodes = [0; 4];
+            for (a, id) in f.iter().enumerate() {
+                nodes[a] = *index.get(id).ok_or_else(|| {
+                    CouplerError::Setup(format!(
+                        "{partner}: an interface face names node {id}, which it did not describe"
+                    ))
+                })?;
+            }
+            faces.push(nodes);
+        }
+        let mut groups = Vec::new();
+        let mut start = 0;
+        for &n in &d.face_groups {
+            let end = start + n as usize;
+            groups.push(Faces {
+                nodes: faces[start..end].to_vec(),
+            });
+            start = end;
+        }
+        let mut s = Self {
+            ids: d.records.iter().map(|r| r.id).collect(),
+            mass: Vec::new(),
+            position: Vec::new(),
+            velocity: Vec::new(),
+            groups,
+        };
+        s.update(&d.records);
+        Ok(s)
+    }
+
+    fn update(&mut self, records: &[Record]) {
+        self.mass = records.iter().map(|r| r.mass).collect();
+        self.position = records.iter().map(|r| r.position).collect();
+        self.velocity = records.iter().map(|r| r.velocity).collect();
+    }
+
+    /// Kinematics after `Advanced` (mass unchanged).
+    fn update_kinematics(&mut self, records: &[Record]) {
+        self.position = records.iter().map(|r| r.position).collect();
+        self.velocity = records.iter().map(|r| r.velocity).collect();
+    }
+}
+
+/// The interfaces of a run, set up once.
+struct Coupling {
+    tied: Vec<Tied>,
+    bonded: Vec<Bonded>,
+    contact: Vec<Contact>,
+    /// Particle index → prescribed (tied slave).
+    prescribed: Vec<bool>,
+}
+
+fn interface_spacing(loaded: &LoadedCase, parts: &[&str]) -> f64 {
+    let names: Vec<&str> = if parts.is_empty() {
+        loaded.case.parts.iter().map(|p| p.name.as_str()).collect()
+    } else {
+        parts.to_vec()
+    };
+    names
+        .iter()
+        .filter_map(|n| loaded.part_index(n))
+        .map(|i| loaded.part_spacing(i))
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn set_up(
+    loaded: &LoadedCase,
+    particles: &ParticleSide,
+    structure: &StructureSide,
+) -> Result<Coupling, CouplerError> {
+    let mut c = Coupling {
+        tied: Vec::new(),
+        bonded: Vec::new(),
+        contact: Vec::new(),
+        prescribed: vec![false; particles.ids.len()],
+    };
+    let group = |i: usize| -> Result<&Faces, CouplerError> {
+        structure.groups.get(i).ok_or_else(|| {
+            CouplerError::Setup(format!(
+                "the structure described {} face groups, the case has {} interfaces",
+                structure.groups.len(),
+                loaded.case.interfaces.len()
+            ))
+        })
+    };
+    for (i, interface) in loaded.case.interfaces.iter().enumerate() {
+        match interface {
+            Interface::Tied(t) => {
+                let spacing = interface_spacing(loaded, &[t.sph_part.as_str()]);
+                let tolerance = t.tolerance.unwrap_or(0.75 * spacing);
+                let slaves = particles.inside(&t.slaves);
+                if slaves.is_empty() {
+                    return Err(InterfaceError::Invalid {
+                        interface: i,
+                        message: format!(
+                            "no particle of `{}` lies inside `slaves` ({:?} .. {:?} m)",
+                            t.sph_part, t.slaves.min, t.slaves.max
+                        ),
+                    }
+                    .into());
+                }
+                let attached = attach(
+                    i,
+                    &slaves,
+                    &particles.ids,
+                    &particles.position,
+                    Masters {
+                        segments: &t.fe_segments,
+                        faces: group(i)?,
+                        node_positions: &structure.position,
+                    },
+                    tolerance,
+                )?;
+                for s in &attached {
+                    if c.prescribed[s.particle] {
+                        return Err(InterfaceError::Invalid {
+                            interface: i,
+                            message: format!(
+                                "particle {} is already a slave of another interface",
+                                particles.ids[s.particle]
+                            ),
+                        }
+                        .into());
+                    }
+                    c.prescribed[s.particle] = true;
+                }
+                c.tied.push(Tied { slaves: attached });
+            }
+            Interface::Penalty(p) => {
+                let parts: Vec<&str> = p.sph_parts.iter().map(String::as_str).collect();
+                let spacing = interface_spacing(loaded, &parts);
+                if p.bonded {
+                    let slaves = p
+                        .slaves
+                        .as_ref()
+                        .map(|b| particles.inside(b))
+                        .unwrap_or_default();
+                    let tolerance = p.tolerance.unwrap_or(0.75 * spacing);
+                    let attached = attach(
+                        i,
+                        &slaves,
+                        &particles.ids,
+                        &particles.position,
+                        Masters {
+                            segments: &p.fe_segments,
+                            faces: group(i)?,
+                            node_positions: &structure.position,
+                        },
+                        tolerance,
+                    )?;
+                    c.bonded.push(Bonded {
+                        slaves: attached,
+                        stiffness_scale: p.stiffness_scale,
+                        damping: p.damping,
+                    });
+                } else {
+                    c.contact.push(Contact {
+                        particles: (0..particles.ids.len()).collect(),
+                        faces: group(i)?.clone(),
+                        thickness: p.tolerance.unwrap_or(0.5 * spacing),
+                        stiffness_scale: p.stiffness_scale,
+                        damping: p.damping,
+                    });
+                }
+            }
+        }
+    }
+    if let Some(MockPartner::LoadHistory(_)) = &loaded.case.mock {
+        // The scripted loads sit on the face centres of the last group.
+        let faces = structure.groups.last().ok_or_else(|| {
+            CouplerError::Setup("the structure described no faces for the load history".into())
+        })?;
+        let all: Vec<usize> = (0..particles.ids.len()).collect();
+        let size = structure
+            .position
+            .iter()
+            .flat_map(|p| p.iter())
+            .fold(0.0_f64, |m, c| m.max(c.abs()));
+        let attached = attach(
+            loaded.case.interfaces.len(),
+            &all,
+            &particles.ids,
+            &particles.position,
+            Masters {
+                segments: "mock.fe_segments",
+                faces,
+                node_positions: &structure.position,
+            },
+            1e-9 * size.max(1e-3),
+        )?;
+        for s in &attached {
+            c.prescribed[s.particle] = true;
+        }
+        c.tied.push(Tied { slaves: attached });
+    }
+    Ok(c)
+}
+
+fn check_role(p: &Partner, m: &Message, role: Role) -> Result<(), CouplerError> {
+    let err = |message: String| CouplerError::Partner {
+        partner: p.name.clone(),
+        step: 0,
+        message,
+    };
+    if Role::from_code(m.header.role) != Some(role) {
+        return Err(err(format!(
+            "joined as role code {}, expected {role:?}",
+            m.header.role
+        )));
+    }
+    Ok(())
+}
+
+/// Runs the coupled case with `particles` and `structure` to the case's end time.
+pub fn run(
+    loaded: &LoadedCase,
+    particles: &mut Partner,
+    structure: &mut Partner,
+    output: Option<&mut Output>,
+    options: &MasterOptions,
+) -> Result<CoupledRun, CouplerError> {
+    let start = Instant::now();
+    let mut output = output;
+    // Handshake: both compute their interface at once.
+    particles.send(Message::new(MessageKind::Initialise, 0, Vec::new()))?;
+    structure.send(Message::new(MessageKind::Initialise, 0, Vec::new()))?;
+    let pm = particles.receive(MessageKind::Interface, 0)?;
+    let sm = structure.receive(MessageKind::Interface, 0)?;
+    check_role(particles, &pm, Role::Particles)?;
+    check_role(structure, &sm, Role::Structure)?;
+    let sd = InterfaceDescription::from_message(&sm).ok_or_else(|| CouplerError::Partner {
+        partner: structure.name.clone(),
+        step: 0,
+        message: "its Interface message's face counts do not add up".into(),
+    })?;
+    let mut ps = ParticleSide::new(&pm.records);
+    let mut ss = StructureSide::new(&sd, &structure.name)?;
+    let coupling = set_up(loaded, &ps, &ss)?;
+
+    // Slave ids to the particles, slave mass to the master nodes.
+    let slave_records: Vec<Record> = (0..ps.ids.len())
+        .filter(|&i| coupling.prescribed[i])
+        .map(|i| Record {
+            id: ps.ids[i],
+            ..Record::default()
+        })
+        .collect();
+    let mut added = vec![0.0; ss.ids.len()];
+    for t in &coupling.tied {
+        t.add_mass(&ps.mass, &mut added);
+    }
+    let mass_records: Vec<Record> = (0..ss.ids.len())
+        .filter(|&n| added[n] != 0.0)
+        .map(|n| Record {
+            id: ss.ids[n],
+            mass: added[n],
+            ..Record::default()
+        })
+        .collect();
+    let mut run = CoupledRun {
+        particles: ps.ids.len(),
+        slaves: slave_records.len(),
+        structure_nodes: ss.ids.len(),
+        ..CoupledRun::default()
+    };
+    particles.send(Message::new(MessageKind::Couple, 0, slave_records))?;
+    structure.send(Message::new(MessageKind::Couple, 0, mass_records))?;
+    particles.receive(MessageKind::Coupled, 0)?;
+    structure.receive(MessageKind::Coupled, 0)?;
+
+    let t_end = loaded.case.time.end;
+    let history_interval = loaded.case.time.history_interval;
+    let mut next_history = 0.0;
+    let mut time = 0.0;
+    let mut step: u64 = 0;
+    let mut damped = 0.0;
+    let mut dt_prev = 0.0;
+    let progress = options.progress && std::io::stderr().is_terminal();
+    let mut last_progress = Instant::now();
+    while time < t_end * (1.0 - 1e-12) {
+        if options.stop.load(Ordering::Relaxed) {
+            return Err(CouplerError::Interrupted { step, time });
+        }
+        let mut prepare = Message::new(MessageKind::Prepare, step, Vec::new());
+        prepare.header.time = time;
+        particles.send(prepare.clone())?;
+        structure.send(prepare)?;
+        let pr = particles.receive(MessageKind::Report, step)?;
+        let sr = structure.receive(MessageKind::Report, step)?;
+        if pr.records.len() != ps.ids.len() || sr.records.len() != ss.ids.len() {
+            return Err(CouplerError::Setup(format!(
+                "step {step}: the reports carry {} particle and {} node records, the interface has {} and {}",
+                pr.records.len(),
+                sr.records.len(),
+                ps.ids.len(),
+                ss.ids.len()
+            )));
+        }
+        ps.update(&pr.records);
+        ss.update(&sr.records);
+        let dt = pr.header.dt.min(sr.header.dt).min(t_end - time);
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(CouplerError::Setup(format!(
+                "step {step}: no usable time step (particles propose {:e} s, structure {:e} s)",
+                pr.header.dt, sr.header.dt
+            )));
+        }
+        let mut node_force = vec![[0.0; 3]; ss.ids.len()];
+        let mut particle_force = vec![[0.0; 3]; ps.ids.len()];
+        for t in &coupling.tied {
+            t.add_forces(&ps.force, &mut node_force);
+        }
+        let state = State {
+            particle_position: &ps.position,
+            particle_velocity: &ps.velocity,
+            particle_mass: &ps.mass,
+            node_position: &ss.position,
+            node_velocity: &ss.velocity,
+            node_mass: &ss.mass,
+        };
+        let mut penalty = PenaltyStep::default();
+        for b in &coupling.bonded {
+            let s = b.add_forces(dt, &state, &mut particle_force, &mut node_force);
+            run.max_bond_stretch = run.max_bond_stretch.max(s.max_gap);
+            penalty.pairs += s.pairs;
+            penalty.stored += s.stored;
+            penalty.damping_power += s.damping_power;
+        }
+        for c in &coupling.contact {
+            let s = c.add_forces(dt, &state, &mut particle_force, &mut node_force);
+            run.max_penetration = run.max_penetration.max(s.max_gap);
+            if s.pairs > 0 && run.first_contact.is_none() {
+                run.first_contact = Some(time);
+            }
+            penalty.pairs += s.pairs;
+            penalty.stored += s.stored;
+            penalty.damping_power += s.damping_power;
+        }
+        damped += penalty.damping_power * dt;
+
+        let node_records: Vec<Record> = (0..ss.ids.len())
+            .map(|n| Record {
+                id: ss.ids[n],
+                force: node_force[n],
+                ..Record::default()
+            })
+            .collect();
+        let mut advance = Message::new(MessageKind::Advance, step, node_records);
+        advance.header.time = time;
+        advance.header.dt = dt;
+        let sa = structure.request(advance, MessageKind::Advanced)?;
+        if sa.records.len() != ss.ids.len() {
+            return Err(CouplerError::Partner {
+                partner: structure.name.clone(),
+                step,
+                message: format!(
+                    "answered with {} node records, the interface has {}",
+                    sa.records.len(),
+                    ss.ids.len()
+                ),
+            });
+        }
+        ss.update_kinematics(&sa.records);
+        let mut particle_records: Vec<Record> = (0..ps.ids.len())
+            .map(|i| Record {
+                id: ps.ids[i],
+                force: particle_force[i],
+                ..Record::default()
+            })
+            .collect();
+        for t in &coupling.tied {
+            for (i, v) in t.slave_velocities(&ss.velocity) {
+                particle_records[i].velocity = v;
+            }
+        }
+        let mut advance = Message::new(MessageKind::Advance, step, particle_records);
+        advance.header.time = time;
+        advance.header.dt = dt;
+        let pa = particles.request(advance, MessageKind::Advanced)?;
+
+        let mut work = 0.0;
+        let mut impulse = [0.0; 3];
+        let span = 0.5 * (dt_prev + dt);
+        dt_prev = dt;
+        for n in 0..ss.ids.len() {
+            for k in 0..3 {
+                work += node_force[n][k] * ss.velocity[n][k] * dt;
+                impulse[k] += node_force[n][k] * span;
+            }
+        }
+        run.interface_work += work;
+        for k in 0..3 {
+            run.impulse[k] += impulse[k];
+        }
+        time += dt;
+        step += 1;
+        let totals = Totals {
+            time,
+            particles: pa.header.summary,
+            structure: sa.header.summary,
+            interface: penalty.stored + damped,
+        };
+        let e0 = run.initial.get_or_insert(totals).energy();
+        run.max_energy_error = run.max_energy_error.max((totals.energy() - e0).abs());
+        let (p, st) = (&totals.particles, &totals.structure);
+        run.energy_scale = run
+            .energy_scale
+            .max(e0.abs())
+            .max(p.kinetic + p.internal + st.kinetic + st.internal);
+        run.last = totals;
+        if let Some(o) = output.as_deref_mut() {
+            o.interface_row(
+                step,
+                time,
+                dt,
+                work,
+                run.interface_work,
+                impulse,
+                penalty.pairs,
+            )?;
+            if time >= next_history || time >= t_end * (1.0 - 1e-12) {
+                o.history_row(&HistoryRow {
+                    totals: &totals,
+                    dt,
+                    energy_error: totals.energy() - e0,
+                    interface_work: run.interface_work,
+                })?;
+                next_history = time + history_interval;
+            }
+        }
+        if progress && last_progress.elapsed().as_secs_f64() > 1.0 {
+            last_progress = Instant::now();
+            let wall = start.elapsed().as_secs_f64();
+            eprintln!(
+                "t = {time:.3e} s  step {step}  dt = {dt:.3e} s  wall {wall:.1} s  ETA {:.0} s",
+                wall * (t_end / time - 1.0)
+            );
+        }
+    }
+    run.steps = step;
+    run.time = time;
+    particles.request(
+        Message::new(MessageKind::Finalise, step, Vec::new()),
+        MessageKind::Done,
+    )?;
+    structure.request(
+        Message::new(MessageKind::Finalise, step, Vec::new()),
+        MessageKind::Done,
+    )?;
+    Ok(run)
+}

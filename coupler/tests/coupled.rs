@@ -1,0 +1,204 @@
+//! Coupled runs on threads against exact answers: a pulse through a tied interface, a
+//! shock through it, and each solver alone against a mock partner. Also the refusals
+//! before step 0 (protocol version, interface mismatch).
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use hvi_coupler::coupled::{CoupledSummary, run_coupled};
+use hvi_coupler::launch::{LaunchSpec, Transport};
+use hvi_coupler::master::{MasterOptions, run};
+use hvi_coupler::partner::Partner;
+use hvi_protocol::{Channel, Message, MessageKind, Role, TransportError};
+
+fn case(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../cases")).join(format!("{name}.toml"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hvi-coupled-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn options() -> MasterOptions {
+    MasterOptions {
+        progress: false,
+        stop: Arc::new(AtomicBool::new(false)),
+    }
+}
+
+fn spec(name: &str, resolution: &str, set: &[&str]) -> LaunchSpec {
+    LaunchSpec {
+        case: case(name),
+        resolution: Some(resolution.to_owned()),
+        set: set.iter().map(|s| (*s).to_owned()).collect(),
+        allow_unsafe: false,
+        threads: 1,
+        out: scratch(&format!("{name}-{resolution}")),
+        deadline: Duration::from_secs(120),
+    }
+}
+
+fn run_case(spec: &LaunchSpec) -> CoupledSummary {
+    let loaded = hvi_case::load(&spec.case, spec.resolution.as_deref(), &spec.set)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let summary = run_coupled(&loaded, spec, Transport::Threads, &options())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let _ = std::fs::remove_dir_all(&spec.out);
+    summary
+}
+
+fn metric(s: &CoupledSummary, name: &str) -> f64 {
+    s.json["metrics"][name]
+        .as_f64()
+        .unwrap_or_else(|| panic!("metric {name} missing: {}", s.json))
+}
+
+fn relative_momentum_drift(s: &CoupledSummary, axis: usize) -> f64 {
+    let p0 = s.json["momentum"]["initial"][axis]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    let p1 = s.json["momentum"]["final"][axis]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    ((p1 - p0) / p0).abs()
+}
+
+#[test]
+fn pulse_crosses_a_tied_interface_without_reflection() {
+    let s = run_case(&spec("interface-pulse", "medium", &[]));
+    let reflection = metric(&s, "reflection_coefficient");
+    let transmission = metric(&s, "transmission_coefficient");
+    let energy = s.json["energy"]["relative_error"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    assert!(reflection <= 0.02, "reflection {reflection}");
+    assert!(
+        (transmission - 1.0).abs() <= 0.02,
+        "transmission {transmission}"
+    );
+    assert!(energy <= 0.01, "energy balance {energy}");
+    assert!(metric(&s, "arrival_time_error_pct").abs() <= 1.0);
+    // Tied mapping moves momentum between the solvers without creating any.
+    assert!(
+        relative_momentum_drift(&s, 2) < 1e-12,
+        "{}",
+        s.json["momentum"]
+    );
+}
+
+#[test]
+fn bonded_penalty_interface_conserves_momentum_and_transmits_the_pulse() {
+    let s = run_case(&spec("interface-pulse-penalty", "medium", &[]));
+    assert!(
+        relative_momentum_drift(&s, 2) < 1e-12,
+        "{}",
+        s.json["momentum"]
+    );
+    let transmission = metric(&s, "transmission_coefficient");
+    // The spring softens the joint; its figures are reported against the tied ones.
+    assert!(
+        (transmission - 1.0).abs() <= 0.1,
+        "transmission {transmission}"
+    );
+}
+
+#[test]
+fn shock_crosses_a_tied_interface_into_fe() {
+    let s = run_case(&spec("interface-shock", "medium", &[]));
+    let p = metric(&s, "shock_pressure_gpa");
+    assert!(
+        (p - 18.19).abs() / 18.19 <= 0.03,
+        "transmitted shock {p} GPa"
+    );
+}
+
+#[test]
+fn sph_bar_rebounds_from_a_mocked_rigid_wall() {
+    let s = run_case(&spec("mock-wall", "coarse", &[]));
+    let ratio = metric(&s, "momentum_ratio");
+    assert!(ratio < -0.95 && ratio > -1.05, "momentum ratio {ratio}");
+    let depth = metric(&s, "penetration_to_half_spacing");
+    assert!(depth < 1.0, "a particle centre crossed the wall: {depth}");
+    // The wall books the impulse it received: the pair's momentum is conserved.
+    assert!(metric(&s, "momentum_balance_error").abs() < 1e-12);
+}
+
+#[test]
+fn fe_bar_under_a_mocked_pressure_history() {
+    let s = run_case(&spec("mock-loads", "coarse", &[]));
+    let p = metric(&s, "shock_axial_stress_gpa");
+    assert!(
+        (p - 0.1).abs() / 0.1 <= 0.02,
+        "plateau {p} GPa for 0.1 GPa applied"
+    );
+    let energy = s.json["energy"]["relative_error"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    assert!(energy <= 0.01, "work of the loads vs FE energy: {energy}");
+    let c = metric(&s, "shock_speed_km_s");
+    assert!((c - 6.216).abs() / 6.216 <= 0.02, "front speed {c} km/s");
+    let impulse = s.json["interface"]["impulse_n_s"][2]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    let momentum = s.json["momentum"]["final"][2].as_f64().unwrap_or(f64::NAN);
+    assert!(
+        (momentum - impulse).abs() <= 1e-12 * impulse.abs(),
+        "{momentum} vs {impulse}"
+    );
+}
+
+#[test]
+fn slaves_without_a_master_face_are_refused_before_step_0() {
+    // A slave box that also takes the second particle layer, a spacing off the face.
+    let spec = spec(
+        "interface-pulse",
+        "coarse",
+        &["interfaces[0].slaves.min=[-1.0, -1.0, 19.5e-3]"],
+    );
+    let loaded = hvi_case::load(&spec.case, spec.resolution.as_deref(), &spec.set).unwrap();
+    let e = run_coupled(&loaded, &spec, Transport::Threads, &options())
+        .expect_err("a mismatched interface must be refused")
+        .to_string();
+    let _ = std::fs::remove_dir_all(&spec.out);
+    assert!(
+        e.contains("interfaces[0]") && e.contains("no master face"),
+        "{e}"
+    );
+    assert!(e.contains("bar-fe.zmin"), "{e}");
+}
+
+/// A partner that answers every message as a participant of protocol version 99.
+struct OtherVersion;
+
+impl Channel for OtherVersion {
+    fn partner(&self) -> &str {
+        "old-solver"
+    }
+    fn send(&mut self, _: Message) -> Result<(), TransportError> {
+        Ok(())
+    }
+    fn receive(&mut self, _: Duration) -> Result<Message, TransportError> {
+        let mut m = Message::new(MessageKind::Interface, 0, Vec::new());
+        m.header.protocol_version = 99;
+        Ok(m)
+    }
+}
+
+#[test]
+fn a_partner_of_another_protocol_version_is_refused_before_step_0() {
+    let spec = spec("mock-wall", "coarse", &[]);
+    let loaded = hvi_case::load(&spec.case, spec.resolution.as_deref(), &spec.set).unwrap();
+    let d = Duration::from_secs(5);
+    let mut particles = Partner::new("old-solver", Role::Particles, Box::new(OtherVersion), d);
+    let mut structure = Partner::new("old-wall", Role::Structure, Box::new(OtherVersion), d);
+    let e = run(&loaded, &mut particles, &mut structure, None, &options())
+        .expect_err("version 99 must be refused")
+        .to_string();
+    assert!(
+        e.contains("old-solver") && e.contains("protocol version 99") && e.contains("step 0"),
+        "{e}"
+    );
+}

@@ -1,0 +1,468 @@
+//! The SPH solver as a coupling participant (particles): it offers the particles that
+//! the case's `[[interfaces]]` can couple, takes the slaves the coupler picks among
+//! them, and then, step by step, reports its own forces on them and advances with the
+//! slaves' velocities prescribed and external (contact) forces on the others.
+//!
+//! Record semantics per message (see [`hvi_protocol::Record`]):
+//!
+//! | message | records |
+//! |---|---|
+//! | `Interface` | every candidate, ascending id: id, mass (kg), position x⁰ (m), velocity v^{−½} (m/s) |
+//! | `Couple` | the slaves: id (any other field is ignored) |
+//! | `Report` | every candidate, ascending id: id, mass, position xⁿ, velocity v^{n−½}, force m·aⁿ (N, its own SPH sum, no external force). A candidate the deactivation box removed keeps its record with mass, velocity and force zero at its last position. |
+//! | `Advance` | slaves: id, velocity v^{n+½} (prescribed); other candidates: id, force (N, external, this step only). Records of removed particles are ignored. |
+//! | `Advanced` | none |
+//!
+//! Candidates are the particles of each tied interface's `sph_part` inside its `slaves`
+//! box, and of each penalty interface's `sph_parts` (every SPH part when empty; when
+//! `bonded`, only those inside its `slaves` box), taken at t = 0. A slave keeps the last
+//! velocity it was given when an `Advance` leaves it out.
+//!
+//! Outputs (with `out`): the ParaView series `particles.pvd`, `history.csv` and, when the
+//! case has `[[sph.gauges]]`, `gauges.csv`, in the formats of `sph-solver run`, written
+//! during `advance` at the case's output and history intervals (gauges every step) and
+//! closed by `finalise`. `history.csv` holds the balances that [`Summary`] reports, so
+//! prescribed particles' mass, momentum and kinetic energy are not in it.
+
+use std::path::PathBuf;
+
+use hvi_case::coupling::{Interface, SphGauge};
+use hvi_case::{Aabb, LoadedCase, TimeSettings};
+use hvi_protocol::{
+    Advanced, InterfaceDescription, Participant, ParticipantError, Record, Report, Role, Summary,
+};
+
+use crate::gauges::GaugeRecorder;
+use crate::output::{HistoryRow, HistoryWriter, OutputError, ParaviewSeries};
+use crate::{Solver, SolverState, SphError};
+
+/// Name under which the SPH solver joins a coupled run.
+pub const NAME: &str = "sph-solver";
+
+/// Marks a particle id without an array index (removed by reordering).
+const GONE: u32 = u32::MAX;
+
+/// When the next outputs are due (s).
+#[derive(Clone, Copy, Debug)]
+struct Schedule {
+    next_frame: f64,
+    last_frame: f64,
+    next_history: f64,
+}
+
+#[derive(Debug)]
+struct Outputs {
+    series: ParaviewSeries,
+    history: HistoryWriter,
+    gauges: Option<GaugeRecorder>,
+}
+
+/// What `restore` returns to.
+#[derive(Debug)]
+struct Checkpoint {
+    state: SolverState,
+    schedule: Schedule,
+    slave: Vec<bool>,
+    coupled: bool,
+}
+
+/// An SPH model driven by the coupler.
+#[derive(Debug)]
+pub struct SphParticipant {
+    solver: Solver,
+    /// Candidate particle ids, ascending.
+    candidates: Vec<u32>,
+    /// Per candidate: whether it is a slave (prescribed).
+    slave: Vec<bool>,
+    /// Per candidate: its position when last seen active (m).
+    last_position: Vec<[f64; 3]>,
+    /// Array index of each particle id (`GONE` when reordered away); valid from the last
+    /// `prepare` (or `couple`) until the next `prepare` reorders.
+    index: Vec<u32>,
+    coupled: bool,
+    prepared: bool,
+    out: Option<PathBuf>,
+    outputs: Option<Outputs>,
+    gauges: Vec<SphGauge>,
+    time: TimeSettings,
+    schedule: Schedule,
+    checkpoint: Option<Checkpoint>,
+}
+
+fn inside(b: &Aabb, x: &[f64; 3]) -> bool {
+    (0..3).all(|k| x[k] >= b.min[k] && x[k] <= b.max[k])
+}
+
+fn output_error(e: OutputError) -> ParticipantError {
+    ParticipantError::new(format!("{NAME} outputs: {e}"))
+}
+
+impl SphParticipant {
+    /// Builds the particles of `case` on `threads` threads and selects the interface
+    /// candidates; outputs go to `out` when given.
+    pub fn new(case: &LoadedCase, threads: usize, out: Option<PathBuf>) -> Result<Self, SphError> {
+        let solver = Solver::new(case, threads)?;
+        let part_of = |key: String, name: &str| {
+            case.part_index(name)
+                .ok_or_else(|| SphError::Setup(format!("{key}: no SPH part named `{name}`")))
+        };
+        let p = &solver.particles;
+        let mut selected = vec![false; p.len()];
+        for (n, interface) in case.case.interfaces.iter().enumerate() {
+            let (parts, slaves) = match interface {
+                Interface::Tied(t) => (
+                    vec![part_of(format!("interfaces[{n}].sph_part"), &t.sph_part)?],
+                    Some(&t.slaves),
+                ),
+                Interface::Penalty(c) => {
+                    let parts = if c.sph_parts.is_empty() {
+                        (0..case.case.parts.len()).collect()
+                    } else {
+                        c.sph_parts
+                            .iter()
+                            .enumerate()
+                            .map(|(j, name)| {
+                                part_of(format!("interfaces[{n}].sph_parts[{j}]"), name)
+                            })
+                            .collect::<Result<Vec<_>, _>>()?
+                    };
+                    let slaves = match (c.bonded, &c.slaves) {
+                        (true, Some(b)) => Some(b),
+                        (true, None) => {
+                            return Err(SphError::Setup(format!(
+                                "interfaces[{n}]: a bonded penalty interface needs `slaves`"
+                            )));
+                        }
+                        (false, _) => None,
+                    };
+                    (parts, slaves)
+                }
+            };
+            let mut found = false;
+            for i in 0..p.len() {
+                let chosen = p.active[i]
+                    && parts.contains(&(p.part[i] as usize))
+                    && slaves.is_none_or(|b| inside(b, &p.position[i]));
+                if chosen {
+                    selected[p.id[i] as usize] = true;
+                    found = true;
+                }
+            }
+            if !found {
+                return Err(SphError::Setup(format!(
+                    "interfaces[{n}]: selects no particle (check its parts and `slaves` box)"
+                )));
+            }
+        }
+        let candidates: Vec<u32> = (0..p.len() as u32)
+            .filter(|&id| selected[id as usize])
+            .collect();
+        let mut participant = Self {
+            slave: vec![false; candidates.len()],
+            last_position: vec![[0.0; 3]; candidates.len()],
+            candidates,
+            index: Vec::new(),
+            coupled: false,
+            prepared: false,
+            out,
+            outputs: None,
+            gauges: case.case.sph.gauges.clone(),
+            time: case.case.time.clone(),
+            schedule: Schedule {
+                next_frame: 0.0,
+                last_frame: f64::NEG_INFINITY,
+                next_history: 0.0,
+            },
+            checkpoint: None,
+            solver,
+        };
+        participant.refresh_index();
+        Ok(participant)
+    }
+
+    /// The model.
+    pub fn solver(&self) -> &Solver {
+        &self.solver
+    }
+
+    /// The candidate particle ids, ascending.
+    pub fn candidates(&self) -> &[u32] {
+        &self.candidates
+    }
+
+    /// Rebuilds the id → array index map and the candidates' last positions.
+    fn refresh_index(&mut self) {
+        let p = &self.solver.particles;
+        let ids = p.id.iter().map(|&id| id as usize + 1).max().unwrap_or(0);
+        self.index.clear();
+        self.index.resize(ids, GONE);
+        for (i, &id) in p.id.iter().enumerate() {
+            self.index[id as usize] = i as u32;
+        }
+        for (c, &id) in self.candidates.iter().enumerate() {
+            if let Some(i) = self.active_index(id) {
+                self.last_position[c] = p.position[i];
+            }
+        }
+    }
+
+    /// Array index of the active particle `id`, if it still is.
+    fn active_index(&self, id: u32) -> Option<usize> {
+        let i = *self.index.get(id as usize)?;
+        (i != GONE && self.solver.particles.active[i as usize]).then_some(i as usize)
+    }
+
+    /// Position of `id` among the candidates.
+    fn candidate(&self, id: u64) -> Option<usize> {
+        let id = u32::try_from(id).ok()?;
+        self.candidates.binary_search(&id).ok()
+    }
+
+    fn not_candidate(&self, id: u64, message: &str) -> ParticipantError {
+        ParticipantError::new(format!(
+            "{NAME}, step {}: particle {id} in the {message} records is not one of the {} \
+             interface candidates",
+            self.solver.step_count(),
+            self.candidates.len()
+        ))
+    }
+
+    fn record(&self, c: usize) -> Record {
+        let id = self.candidates[c];
+        let p = &self.solver.particles;
+        match self.active_index(id) {
+            Some(i) => Record {
+                id: u64::from(id),
+                mass: p.mass[i],
+                position: p.position[i],
+                velocity: p.velocity[i],
+                force: self.solver.sph_force(i),
+            },
+            None => Record {
+                id: u64::from(id),
+                position: self.last_position[c],
+                ..Record::default()
+            },
+        }
+    }
+
+    /// Tolerance on output times (s).
+    fn eps(&self) -> f64 {
+        1e-9 * self.time.end
+    }
+
+    /// Gauge row and, when due, a frame of the prepared state at tⁿ.
+    fn write_before_step(&mut self) -> Result<(), OutputError> {
+        let (t, eps) = (self.solver.time(), self.eps());
+        let Some(o) = self.outputs.as_mut() else {
+            return Ok(());
+        };
+        if let Some(g) = o.gauges.as_mut() {
+            g.record(&self.solver)?;
+        }
+        if t >= self.schedule.next_frame - eps {
+            o.series.write_frame(&self.solver.snapshot().view())?;
+            self.schedule.last_frame = t;
+            while self.schedule.next_frame <= t + eps && self.time.output_interval > 0.0 {
+                self.schedule.next_frame += self.time.output_interval;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Participant for SphParticipant {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn role(&self) -> Role {
+        Role::Particles
+    }
+
+    /// Opens the outputs (with `out`) and offers the candidates.
+    fn initialise(&mut self) -> Result<InterfaceDescription, ParticipantError> {
+        if let Some(dir) = &self.out {
+            let _ = std::fs::remove_file(dir.join("gauges.csv"));
+            let series = ParaviewSeries::create(dir).map_err(output_error)?;
+            let history =
+                HistoryWriter::create(dir.join("history.csv"), 64).map_err(output_error)?;
+            let gauges = GaugeRecorder::create(dir.join("gauges.csv"), &self.gauges)
+                .map_err(output_error)?;
+            self.outputs = Some(Outputs {
+                series,
+                history,
+                gauges,
+            });
+        }
+        Ok(InterfaceDescription {
+            records: (0..self.candidates.len()).map(|c| self.record(c)).collect(),
+            ..InterfaceDescription::default()
+        })
+    }
+
+    /// Makes the listed candidates slaves, prescribed from now on at their current
+    /// velocity until an `Advance` gives them another; once per run.
+    fn couple(&mut self, records: &[Record]) -> Result<(), ParticipantError> {
+        if self.coupled {
+            return Err(ParticipantError::new(format!("{NAME}: coupled twice")));
+        }
+        self.refresh_index();
+        let mut slaves = Vec::with_capacity(records.len());
+        for r in records {
+            slaves.push(
+                self.candidate(r.id)
+                    .ok_or_else(|| self.not_candidate(r.id, "Couple"))?,
+            );
+        }
+        for c in slaves {
+            self.slave[c] = true;
+            if let Some(i) = self.active_index(self.candidates[c]) {
+                let v = self.solver.particles.velocity[i];
+                self.solver.prescribe(i, v);
+            }
+        }
+        self.coupled = true;
+        Ok(())
+    }
+
+    /// Neighbour search, stress update and SPH forces at tⁿ; the stable step and every
+    /// candidate's record (see the module table).
+    fn prepare(&mut self) -> Result<Report, ParticipantError> {
+        self.solver.prepare();
+        self.refresh_index();
+        self.prepared = true;
+        Ok(Report {
+            dt: self.solver.stable_dt(),
+            records: (0..self.candidates.len()).map(|c| self.record(c)).collect(),
+        })
+    }
+
+    /// Prescribes the slaves' v^{n+½}, applies the external forces on the others and
+    /// advances by `dt` (s). The [`Summary`]: `kinetic` Σ ½ m |½(v^{n−½} + v^{n+½})|²
+    /// (J, at tⁿ) and `momentum` Σ m v^{n+½} plus what the deactivation box removed
+    /// (kg m/s), both over the free particles only — the slaves' mass travels with the
+    /// structure, which reports their motion, so counting them here would count them
+    /// twice; `internal` Σ m e of every active particle, slaves included (J); `removed`
+    /// the kinetic plus internal energy of deactivated particles (J); `active` the active
+    /// particles, slaves included; `hourglass` zero.
+    fn advance(&mut self, dt: f64, records: &[Record]) -> Result<Advanced, ParticipantError> {
+        let step = self.solver.step_count();
+        if !self.prepared {
+            return Err(ParticipantError::new(format!(
+                "{NAME}, step {step}: advance without prepare"
+            )));
+        }
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(ParticipantError::new(format!(
+                "{NAME}, step {step}: time step {dt:e} s is not positive and finite"
+            )));
+        }
+        let mut loads = Vec::with_capacity(records.len());
+        for r in records {
+            let c = self
+                .candidate(r.id)
+                .ok_or_else(|| self.not_candidate(r.id, "Advance"))?;
+            let (what, value) = if self.slave[c] {
+                ("velocity", r.velocity)
+            } else {
+                ("force", r.force)
+            };
+            if !value.iter().all(|x| x.is_finite()) {
+                return Err(ParticipantError::new(format!(
+                    "{NAME}, step {step}: {what} {value:?} of particle {} is not finite",
+                    r.id
+                )));
+            }
+            if let Some(i) = self.active_index(self.candidates[c]) {
+                loads.push((i, self.slave[c], value));
+            }
+        }
+        for (i, slave, value) in loads {
+            if slave {
+                self.solver.prescribe(i, value);
+            } else {
+                self.solver.add_external_force(i, value);
+            }
+        }
+        let t = self.solver.time();
+        let record =
+            self.time.history_interval == 0.0 || t >= self.schedule.next_history - self.eps();
+        self.write_before_step().map_err(output_error)?;
+        let info = self
+            .solver
+            .advance(dt)
+            .map_err(|e| ParticipantError::new(format!("{NAME}: {e}")))?;
+        self.prepared = false;
+        if record && let Some(o) = self.outputs.as_mut() {
+            let row = HistoryRow::from_energies(&info.energies, step, dt);
+            o.history.write(&row).map_err(output_error)?;
+            while self.schedule.next_history <= t + self.eps() && self.time.history_interval > 0.0 {
+                self.schedule.next_history += self.time.history_interval;
+            }
+        }
+        let e = &info.energies;
+        Ok(Advanced {
+            records: Vec::new(),
+            summary: Summary {
+                kinetic: e.kinetic,
+                internal: e.internal,
+                hourglass: 0.0,
+                removed: e.removed,
+                momentum: e.momentum,
+                active: e.active as u64,
+            },
+        })
+    }
+
+    /// Keeps the full state in memory; only between steps (after `advance`, before the
+    /// next `prepare`).
+    fn checkpoint(&mut self) -> Result<(), ParticipantError> {
+        if self.prepared {
+            return Err(ParticipantError::new(format!(
+                "{NAME}, step {}: checkpoint between prepare and advance; take it between steps",
+                self.solver.step_count()
+            )));
+        }
+        self.checkpoint = Some(Checkpoint {
+            state: self.solver.save_state(),
+            schedule: self.schedule,
+            slave: self.slave.clone(),
+            coupled: self.coupled,
+        });
+        Ok(())
+    }
+
+    /// Returns to the last checkpoint (which stays, for another restore); the next call
+    /// must be `prepare`. Output files keep what was written since the checkpoint; the
+    /// output schedule goes back with the state.
+    fn restore(&mut self) -> Result<(), ParticipantError> {
+        let c = self.checkpoint.as_ref().ok_or_else(|| {
+            ParticipantError::new(format!("{NAME}: restore without a checkpoint"))
+        })?;
+        self.solver.restore_state(&c.state);
+        self.schedule = c.schedule;
+        self.slave.clone_from(&c.slave);
+        self.coupled = c.coupled;
+        self.prepared = false;
+        self.refresh_index();
+        Ok(())
+    }
+
+    /// Writes the last frame (unless one was written at this time) and closes the files.
+    fn finalise(&mut self) -> Result<(), ParticipantError> {
+        let Some(mut o) = self.outputs.take() else {
+            return Ok(());
+        };
+        if self.schedule.last_frame < self.solver.time() {
+            o.series
+                .write_frame(&self.solver.snapshot().view())
+                .map_err(output_error)?;
+        }
+        o.history.finish().map_err(output_error)?;
+        if let Some(g) = o.gauges {
+            g.finish().map_err(output_error)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,154 @@
+//! Coupling hooks of the solver: prescribed particles, external forces, and an
+//! in-memory copy of the state for checkpoints.
+//!
+//! In a coupled run (see [`crate::participant`]) some particles are tied to a structure
+//! (slaves: their half-step velocity is the structure's, interpolated by the coupler)
+//! and others are pushed by contact forces. Both are held here in arrays parallel to the
+//! particle arrays and permuted with them when the solver reorders particles by cell, so
+//! they stay with the same particle ids. An uncoupled solver keeps them empty, and its
+//! step is then exactly the uncoupled one.
+
+use super::{Solver, add3};
+use crate::neighbours::NeighbourGrid;
+use crate::particles::Particles;
+use crate::state::Removed;
+
+/// Prescribed velocities and external forces, indexed like the particle arrays.
+#[derive(Clone, Debug, Default)]
+pub(super) struct CouplingLoads {
+    /// Whether particle i's velocity is prescribed; empty while none is.
+    prescribed: Vec<bool>,
+    /// The prescribed half-step velocity v^{n+½} of particle i (m/s).
+    velocity: Vec<[f64; 3]>,
+    /// External force on particle i for the coming step (N); empty while none is set.
+    force: Vec<[f64; 3]>,
+}
+
+impl CouplingLoads {
+    pub(super) fn is_prescribed(&self, i: usize) -> bool {
+        self.prescribed.get(i).copied().unwrap_or(false)
+    }
+
+    /// v^{n+½} of particle i when it is prescribed.
+    pub(super) fn prescribed_velocity(&self, i: usize) -> Option<[f64; 3]> {
+        self.is_prescribed(i).then(|| self.velocity[i])
+    }
+
+    /// Acceleration of particle i of mass `mass` (kg) in the kick: the SPH acceleration
+    /// `sph` (m/s²) plus f_ext/m.
+    pub(super) fn acceleration(&self, i: usize, sph: [f64; 3], mass: f64) -> [f64; 3] {
+        match self.force.get(i) {
+            Some(f) => add3(sph, 1.0 / mass, *f),
+            None => sph,
+        }
+    }
+
+    /// Forces act for one step only.
+    pub(super) fn clear_forces(&mut self) {
+        self.force.clear();
+    }
+
+    /// Applies the particle arrays' permutation `order` (see [`Particles::permute`]).
+    pub(super) fn permute(&mut self, order: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            if !v.is_empty() {
+                *v = order.iter().map(|&k| v[k as usize]).collect();
+            }
+        }
+        apply(&mut self.prescribed, order);
+        apply(&mut self.velocity, order);
+        apply(&mut self.force, order);
+    }
+}
+
+/// Everything a step depends on, kept in memory by [`Solver::save_state`]: the
+/// particles with their coupling loads, time, step count and previous step, the removed
+/// totals, and the last neighbour grid (its cell order is the next reordering's
+/// permutation). Scratch arrays are rebuilt by every `prepare` and are left out.
+#[derive(Clone, Debug)]
+pub struct SolverState {
+    particles: Particles,
+    coupling: CouplingLoads,
+    grid: NeighbourGrid,
+    time: f64,
+    step: u64,
+    dt_prev: f64,
+    removed: Removed,
+}
+
+impl Solver {
+    /// Prescribes v^{n+½} = `velocity` (m/s) for the particle at array index `index`
+    /// from the next [`advance`](Self::advance) on, in place of its own kick (its
+    /// position then follows x^{n+1} = xⁿ + dt v^{n+½}); it stays prescribed, at the
+    /// last velocity given, for the rest of the run. Its mass and kinetic energy then
+    /// belong to whatever prescribes it (the structure in a coupled run), so the
+    /// balances in [`StepInfo`](crate::StepInfo) and [`momentum`](Self::momentum) leave
+    /// it out; symmetry planes and the deactivation box leave it alone too.
+    ///
+    /// # Panics
+    /// If `index` is not below the particle count.
+    pub fn prescribe(&mut self, index: usize, velocity: [f64; 3]) {
+        let n = self.particles.len();
+        assert!(index < n, "particle index {index} of {n}");
+        let c = &mut self.coupling;
+        c.prescribed.resize(n, false);
+        c.velocity.resize(n, [0.0; 3]);
+        c.prescribed[index] = true;
+        c.velocity[index] = velocity;
+    }
+
+    /// Whether the particle at array index `index` has a prescribed velocity.
+    pub fn is_prescribed(&self, index: usize) -> bool {
+        self.coupling.is_prescribed(index)
+    }
+
+    /// Adds `force` (N) to the external force on the particle at array index `index`
+    /// for the next [`advance`](Self::advance): its acceleration in the kick becomes
+    /// f_sph/m + f_ext/m. External forces are cleared after each advance.
+    ///
+    /// # Panics
+    /// If `index` is not below the particle count.
+    pub fn add_external_force(&mut self, index: usize, force: [f64; 3]) {
+        let n = self.particles.len();
+        assert!(index < n, "particle index {index} of {n}");
+        let f = &mut self.coupling.force;
+        f.resize(n, [0.0; 3]);
+        f[index] = add3(f[index], 1.0, force);
+    }
+
+    /// The SPH force m·aⁿ (N) on the particle at array index `index` from the last
+    /// [`prepare`](Self::prepare) (its own pair sums, without external forces); zero
+    /// before the first.
+    pub fn sph_force(&self, index: usize) -> [f64; 3] {
+        let a = self.forces.get(index).map_or([0.0; 3], |r| r.acceleration);
+        let m = self.particles.mass[index];
+        [m * a[0], m * a[1], m * a[2]]
+    }
+
+    /// A copy of the state between steps (after [`advance`](Self::advance), before the
+    /// next [`prepare`](Self::prepare)); [`restore_state`](Self::restore_state) then
+    /// continues bitwise as if the run had never left it.
+    pub fn save_state(&self) -> SolverState {
+        SolverState {
+            particles: self.particles.clone(),
+            coupling: self.coupling.clone(),
+            grid: self.grid.clone(),
+            time: self.time,
+            step: self.step,
+            dt_prev: self.dt_prev,
+            removed: self.removed,
+        }
+    }
+
+    /// Returns to `state`; the next step starts with a fresh [`prepare`](Self::prepare).
+    pub fn restore_state(&mut self, state: &SolverState) {
+        self.particles = state.particles.clone();
+        self.coupling = state.coupling.clone();
+        self.grid = state.grid.clone();
+        self.time = state.time;
+        self.step = state.step;
+        self.dt_prev = state.dt_prev;
+        self.removed = state.removed;
+        self.prepared = false;
+    }
+}

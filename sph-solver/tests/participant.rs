@@ -1,0 +1,372 @@
+//! The SPH participant driven directly through the `Participant` trait (no transport):
+//! prescribed slaves, momentum from external forces, checkpoints, unknown ids, thread
+//! independence, and the outputs of a participant and of `sph-solver run`.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use hvi_case::LoadedCase;
+use hvi_protocol::{Participant, Record, Summary};
+use sph_solver::SphParticipant;
+use sph_solver::run::{RunOptions, run_case};
+
+/// A fresh folder under the system temporary folder.
+fn temp_dir(name: &str) -> PathBuf {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let d = std::env::temp_dir().join(format!(
+        "sph-participant-test-{}-{}-{name}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// A 4 × 4 × 3 mm Al block at 0.5 mm spacing (384 particles) moving at 50 m/s along z,
+/// with `extra` TOML (interfaces, gauges) appended.
+fn case(name: &str, extra: &str) -> LoadedCase {
+    let library = concat!(env!("CARGO_MANIFEST_DIR"), "/../cases/materials.toml");
+    let text = format!(
+        r#"
+name = "{name}"
+material_library = "{library}"
+
+[time]
+end = 1.0e-6
+output_interval = 0.1e-6
+measure = 1.0e-6
+
+[sph]
+spacing = 0.5e-3
+reorder_interval = 2
+
+[[parts]]
+name = "block"
+material = "Al6061-T6"
+shape = {{ box = {{ min = [0.0, 0.0, 0.0], max = [4.0e-3, 4.0e-3, 3.0e-3] }} }}
+velocity = [0.0, 0.0, 50.0]
+velocity_pulse = {{ axis = "z", center = 1.5e-3, width = 2.0e-3, amplitude = 5.0 }}
+
+[metrics]
+kind = "wave_speed"
+part = "block"
+axis = "z"
+{extra}
+"#
+    );
+    let path = temp_dir(name).join("case.toml");
+    std::fs::write(&path, text).expect("case file");
+    hvi_case::load(&path, None, &[]).expect("case loads")
+}
+
+/// Tied slaves: the bottom layer (z = 0.25 mm); penalty candidates: every particle.
+const TIED_AND_PENALTY: &str = r#"
+[[interfaces]]
+type = "tied"
+sph_part = "block"
+fe_segments = "plate.zmax"
+slaves = { min = [-1.0, -1.0, -1.0], max = [1.0, 1.0, 0.3e-3] }
+
+[[interfaces]]
+type = "penalty"
+fe_segments = "plate.zmax"
+"#;
+
+/// Tied slaves only.
+const TIED: &str = r#"
+[[interfaces]]
+type = "tied"
+sph_part = "block"
+fe_segments = "plate.zmax"
+slaves = { min = [-1.0, -1.0, -1.0], max = [1.0, 1.0, 0.3e-3] }
+"#;
+
+/// Every particle a penalty candidate, none tied.
+const PENALTY: &str = r#"
+[[interfaces]]
+type = "penalty"
+fe_segments = "plate.zmax"
+"#;
+
+/// Slave ids: the candidates of the bottom layer.
+fn bottom_layer(p: &mut SphParticipant) -> Vec<Record> {
+    let interface = p.initialise().expect("initialise");
+    interface
+        .records
+        .iter()
+        .filter(|r| r.position[2] < 0.3e-3)
+        .map(|r| Record {
+            id: r.id,
+            ..Record::default()
+        })
+        .collect()
+}
+
+/// What the participant answered over some steps.
+#[derive(Debug, Default, PartialEq)]
+struct Trace {
+    dts: Vec<f64>,
+    reports: Vec<Vec<Record>>,
+    summaries: Vec<Summary>,
+}
+
+/// The slaves' prescribed velocity (m/s).
+const SLAVE_VELOCITY: [f64; 3] = [3.0, -2.0, 40.0];
+
+/// The external force on free candidate `id` at `step` (N): on every fifth particle,
+/// varying with the step.
+fn force(id: u64, step: usize) -> [f64; 3] {
+    if id.is_multiple_of(5) {
+        let s = 1.0 + 0.1 * step as f64;
+        [0.5 * s, -0.25 * s, 1.0 * s]
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// `steps` steps at the participant's own stable dt times `dt_scale`, slaves prescribed
+/// at `SLAVE_VELOCITY`, external forces from [`force`] on the other candidates. `first`
+/// numbers the steps for the forces.
+fn drive(
+    p: &mut SphParticipant,
+    slaves: &[u64],
+    first: usize,
+    steps: usize,
+    dt_scale: f64,
+) -> Trace {
+    let mut trace = Trace::default();
+    for step in first..first + steps {
+        let report = p.prepare().expect("prepare");
+        let dt = dt_scale * report.dt;
+        let records: Vec<Record> = report
+            .records
+            .iter()
+            .map(|r| {
+                if slaves.contains(&r.id) {
+                    Record {
+                        id: r.id,
+                        velocity: SLAVE_VELOCITY,
+                        ..Record::default()
+                    }
+                } else {
+                    Record {
+                        id: r.id,
+                        force: force(r.id, step),
+                        ..Record::default()
+                    }
+                }
+            })
+            .collect();
+        let advanced = p.advance(dt, &records).expect("advance");
+        assert!(advanced.records.is_empty());
+        trace.dts.push(dt);
+        trace.reports.push(report.records);
+        trace.summaries.push(advanced.summary);
+    }
+    trace
+}
+
+#[test]
+fn tied_slaves_move_exactly_at_the_prescribed_velocity() {
+    let c = case("slaves", TIED_AND_PENALTY);
+    let mut p = SphParticipant::new(&c, 1, None).expect("participant");
+    let couple = bottom_layer(&mut p);
+    assert_eq!(couple.len(), 64, "one 8 × 8 layer");
+    assert_eq!(
+        p.candidates().len(),
+        384,
+        "the penalty interface offers every particle"
+    );
+    p.couple(&couple).expect("couple");
+    let slaves: Vec<u64> = couple.iter().map(|r| r.id).collect();
+    let trace = drive(&mut p, &slaves, 0, 12, 0.8);
+    let last = p.prepare().expect("prepare");
+    let mut reports = trace.reports.clone();
+    reports.push(last.records);
+    for id in &slaves {
+        let find = |records: &[Record]| *records.iter().find(|r| r.id == *id).expect("slave");
+        let mut x = find(&reports[0]).position;
+        for (n, dt) in trace.dts.iter().enumerate() {
+            for k in 0..3 {
+                x[k] += dt * SLAVE_VELOCITY[k];
+            }
+            let r = find(&reports[n + 1]);
+            assert_eq!(r.position, x, "slave {id} after step {n}");
+            assert_eq!(r.velocity, SLAVE_VELOCITY, "slave {id} after step {n}");
+            assert!(r.mass > 0.0);
+        }
+    }
+    // The slaves push the block: the free particles' momentum changes beyond the
+    // external forces, and their own SPH forces are reported.
+    assert!(
+        reports[12]
+            .iter()
+            .filter(|r| slaves.contains(&r.id))
+            .any(|r| r.force.iter().any(|f| f.abs() > 0.0))
+    );
+}
+
+#[test]
+fn external_forces_change_momentum_by_their_impulse() {
+    let c = case("momentum", PENALTY);
+    let mut p = SphParticipant::new(&c, 1, None).expect("participant");
+    let interface = p.initialise().expect("initialise");
+    p.couple(&[]).expect("couple");
+    let p0: [f64; 3] = interface.records.iter().fold([0.0; 3], |mut m, r| {
+        for k in 0..3 {
+            m[k] += r.mass * r.velocity[k];
+        }
+        m
+    });
+    let steps = 15;
+    let trace = drive(&mut p, &[], 0, steps, 0.9);
+    let (mut impulse, mut scale) = ([0.0; 3], 0.0);
+    let mut dt_prev = 0.0;
+    for (step, &dt) in trace.dts.iter().enumerate() {
+        // The kick of step n spans ½(Δt^{n−½} + Δt^{n+½}).
+        let dt_kick = 0.5 * (dt_prev + dt);
+        dt_prev = dt;
+        for r in &interface.records {
+            let f = force(r.id, step);
+            for k in 0..3 {
+                impulse[k] += f[k] * dt_kick;
+                scale += f[k].abs() * dt_kick;
+            }
+        }
+        let m = trace.summaries[step].momentum;
+        for k in 0..3 {
+            let expected = p0[k] + impulse[k];
+            assert!(
+                (m[k] - expected).abs() <= 1e-11 * (scale + p0[2].abs()),
+                "step {step}, component {k}: momentum {} vs {expected}",
+                m[k]
+            );
+        }
+    }
+    assert!(
+        impulse[2] > 0.0 && scale > 1e-3 * p0[2],
+        "the forces matter"
+    );
+}
+
+#[test]
+fn restore_then_advance_repeats_bitwise() {
+    let c = case("checkpoint", TIED_AND_PENALTY);
+    let mut p = SphParticipant::new(&c, 2, None).expect("participant");
+    let couple = bottom_layer(&mut p);
+    p.couple(&couple).expect("couple");
+    let slaves: Vec<u64> = couple.iter().map(|r| r.id).collect();
+    drive(&mut p, &slaves, 0, 4, 0.8);
+    // At step 4 the next prepare reorders the particles (every second step) by the cell
+    // order of the step before, which the checkpoint must therefore keep.
+    p.checkpoint().expect("checkpoint");
+    let first = drive(&mut p, &slaves, 4, 5, 0.8);
+    p.restore().expect("restore");
+    let second = drive(&mut p, &slaves, 4, 5, 0.8);
+    assert_eq!(first, second);
+    // A checkpoint between prepare and advance is refused.
+    p.prepare().expect("prepare");
+    let e = p.checkpoint().expect_err("mid-step checkpoint");
+    assert!(e.to_string().contains("between steps"), "{e}");
+}
+
+#[test]
+fn couple_with_an_unknown_id_names_it() {
+    let c = case("unknown", TIED);
+    let mut p = SphParticipant::new(&c, 1, None).expect("participant");
+    let interface = p.initialise().expect("initialise");
+    assert_eq!(interface.records.len(), 64);
+    // Particle ids are creation indices; 383 is the top corner, not a candidate.
+    assert!(interface.records.iter().all(|r| r.id != 383));
+    for id in [383_u64, 999_999, u64::MAX] {
+        let e = p
+            .couple(&[Record {
+                id,
+                ..Record::default()
+            }])
+            .expect_err("not a candidate");
+        assert!(e.to_string().contains(&format!("particle {id} ")), "{e}");
+    }
+}
+
+#[test]
+fn one_and_two_threads_agree_bitwise() {
+    let c = case("threads", TIED_AND_PENALTY);
+    let run = |threads| {
+        let mut p = SphParticipant::new(&c, threads, None).expect("participant");
+        let couple = bottom_layer(&mut p);
+        p.couple(&couple).expect("couple");
+        let slaves: Vec<u64> = couple.iter().map(|r| r.id).collect();
+        drive(&mut p, &slaves, 0, 8, 0.8)
+    };
+    assert_eq!(run(1), run(2));
+}
+
+const GAUGES: &str = r#"
+[[sph.gauges]]
+name = "mid"
+point = [2.0e-3, 2.0e-3, 1.5e-3]
+
+[[sph.gauges]]
+name = "top"
+point = [2.0e-3, 2.0e-3, 2.9e-3]
+"#;
+
+fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).expect("csv");
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn participant_writes_series_history_and_gauges() {
+    let c = case("outputs", &format!("{PENALTY}{GAUGES}"));
+    let out = temp_dir("participant-out");
+    let mut p = SphParticipant::new(&c, 1, Some(out.clone())).expect("participant");
+    p.initialise().expect("initialise");
+    p.couple(&[]).expect("couple");
+    let trace = drive(&mut p, &[], 0, 6, 1.0);
+    p.finalise().expect("finalise");
+    let (header, rows) = csv(&out.join("gauges.csv"));
+    assert_eq!(header.len(), 1 + 2 * 7);
+    assert_eq!(header[1], "mid_vx");
+    assert_eq!(header[14], "top_szz");
+    assert_eq!(rows.len(), 6, "one row per step");
+    // The block moves at 50 m/s plus the pulse (≤ 5 m/s) along z.
+    assert!(rows.iter().all(|r| r[3] > 45.0 && r[3] < 56.0), "{rows:?}");
+    let (_, history) = csv(&out.join("history.csv"));
+    assert_eq!(history.len(), 6, "history_interval 0: every step");
+    assert_eq!(history[5][9], trace.summaries[5].momentum[2]);
+    let pvd = std::fs::read_to_string(out.join("particles.pvd")).expect("pvd");
+    assert!(pvd.matches("<DataSet").count() >= 2, "{pvd}");
+    let _ = std::fs::remove_dir_all(out);
+}
+
+#[test]
+fn sph_run_writes_gauges() {
+    let c = case("run-gauges", GAUGES);
+    let out = temp_dir("run-out");
+    let options = RunOptions {
+        out: out.clone(),
+        threads: 1,
+        quiet: true,
+        stop: Arc::new(AtomicBool::new(false)),
+    };
+    let report = run_case(&c, &options).expect("run");
+    let (header, rows) = csv(&out.join("gauges.csv"));
+    assert_eq!(header[0], "t");
+    assert_eq!(rows.len() as u64, report.steps, "one row per step");
+    assert!(rows.windows(2).all(|w| w[1][0] > w[0][0]), "times increase");
+    let _ = std::fs::remove_dir_all(out);
+}
