@@ -104,6 +104,11 @@ pub fn run_coupled(
             "initial": initial.momentum(),
             "final": last.momentum(),
         },
+        "timing": {
+            "step_wall_s": measured.step_wall_s,
+            "coupling_s": measured.coupling_s,
+            "coupling_share": measured.coupling_s / measured.step_wall_s.max(f64::MIN_POSITIVE),
+        },
         "metrics": metrics,
         "reference": reference,
         "error_pct": error_pct,

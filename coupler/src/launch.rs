@@ -296,13 +296,23 @@ fn describe_exit(status: std::process::ExitStatus) -> String {
 fn program(player: Player) -> Result<PathBuf, CouplerError> {
     let exe = std::env::current_exe()
         .map_err(|e| CouplerError::Setup(format!("cannot locate the coupler binary: {e}")))?;
-    let path = match player {
-        Player::Sph | Player::Fem => exe.with_file_name(player.name()),
-        Player::MockWall | Player::MockLoads => return Ok(exe),
-    };
-    if path.is_file() {
+    if matches!(player, Player::MockWall | Player::MockLoads) {
+        return Ok(exe);
+    }
+    // Next to this binary, or one folder up for test and bench binaries (target/*/deps).
+    let beside = exe.with_file_name(player.name());
+    let above = exe
+        .parent()
+        .and_then(|d| d.parent())
+        .map(|d| d.join(player.name()));
+    if let Some(path) = [Some(beside.clone()), above]
+        .into_iter()
+        .flatten()
+        .find(|p| p.is_file())
+    {
         Ok(path)
     } else {
+        let path = beside;
         Err(CouplerError::Setup(format!(
             "{} not found next to {} (build the workspace: cargo build --release)",
             path.display(),

@@ -53,6 +53,10 @@ pub struct CoupledRun {
     pub max_bond_stretch: f64,
     /// Time of first contact (s), when a contact interface touched.
     pub first_contact: Option<f64>,
+    /// Wall time of the steps (s).
+    pub step_wall_s: f64,
+    /// Part of it not spent computing in a partner: transport, mapping, bookkeeping (s).
+    pub coupling_s: f64,
 }
 
 /// The two partners' summaries after a step, and the interface's own energy.
@@ -417,6 +421,7 @@ pub fn run(
         if options.stop.load(Ordering::Relaxed) {
             return Err(CouplerError::Interrupted { step, time });
         }
+        let step_clock = Instant::now();
         let mut prepare = Message::new(MessageKind::Prepare, step, Vec::new());
         prepare.header.time = time;
         particles.send(prepare.clone())?;
@@ -513,6 +518,12 @@ pub fn run(
         advance.header.time = time;
         advance.header.dt = dt;
         let pa = particles.request(advance, MessageKind::Advanced)?;
+        let step_wall = step_clock.elapsed().as_secs_f64();
+        let computing = pr.header.compute_s.max(sr.header.compute_s)
+            + sa.header.compute_s
+            + pa.header.compute_s;
+        run.step_wall_s += step_wall;
+        run.coupling_s += (step_wall - computing).max(0.0);
 
         let mut work = 0.0;
         let mut impulse = [0.0; 3];

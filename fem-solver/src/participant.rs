@@ -112,7 +112,7 @@ impl FemParticipant {
         let i = n as usize;
         Record {
             id: u64::from(n),
-            mass: self.solver.nodal_masses()[i],
+            mass: self.solver.nodal_masses()[i] + self.solver.added_masses()[i],
             position: self.solver.positions()[i],
             velocity: self.solver.velocities()[i],
             force: [0.0; 3],

@@ -214,3 +214,55 @@ fn a_hung_participant_is_stopped_at_its_deadline() {
     );
     assert!(left.is_empty(), "left behind {left:?}");
 }
+
+#[test]
+fn ctrl_c_stops_a_shared_memory_run_cleanly() {
+    let out = scratch("coupled-interrupt");
+    let mut child = Command::new(binary("coupler"))
+        .args([
+            "run",
+            "cases/interface-pulse.toml",
+            "--threads",
+            "1",
+            "--quiet",
+            "--transport",
+            "shm",
+            "--out",
+        ])
+        .arg(&out)
+        .current_dir(workspace())
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap_or_else(|e| panic!("coupler: {e}"));
+    let pid = child.id();
+    let start = Instant::now();
+    while !std::fs::metadata(out.join("interface.csv")).is_ok_and(|m| m.len() > 0) {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run never started stepping"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let sent = Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status()
+        .unwrap_or_else(|e| panic!("kill: {e}"));
+    assert!(sent.success());
+    let status = child.wait().unwrap_or_else(|e| panic!("wait: {e}"));
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        use std::io::Read;
+        let _ = e.read_to_string(&mut err);
+    }
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("interrupted at step"), "{err}");
+    assert!(out.join("FAILED").is_file() && !out.join("metrics.json").exists());
+    assert!(child_of(pid, "sph-solver").is_none() && child_of(pid, "fem-solver").is_none());
+    assert!(
+        leftovers(pid).is_empty(),
+        "left behind {:?}",
+        leftovers(pid)
+    );
+    let _ = std::fs::remove_dir_all(out);
+}

@@ -129,6 +129,9 @@ pub struct Header {
     pub status: u32,
     /// [`Role`] code of the sender (participants) or 0 (master).
     pub role: u32,
+    /// Answers: wall time the participant spent computing the answer (s), so the master
+    /// can tell its own coupling cost from the partners' work.
+    pub compute_s: f64,
     pub summary: Summary,
     /// UTF-8 text, zero padded: the participant's name in `Interface`, the reason in
     /// `Failed`.
@@ -149,6 +152,7 @@ impl Header {
             face_groups: 0,
             status: 0,
             role: 0,
+            compute_s: 0.0,
             summary: Summary::default(),
             text: [0; TEXT_LEN],
         }
@@ -181,9 +185,9 @@ impl Header {
 ///
 /// | message | particles | structure |
 /// |---|---|---|
-/// | `Interface` | candidate particles: id, mass, position, velocity | nodes: id, mass, position, velocity; then 4 records per face (corner node ids in `id`, counter-clockwise seen from outside) |
+/// | `Interface` | candidate particles: id, mass, position, velocity | nodes: id, mass, position, velocity; then 4 records per face (corner node ids in `id`, counter-clockwise seen from outside); then one record per face group (`id` = its face count) |
 /// | `Couple` | slave (prescribed) particles: id | nodes with added mass: id, mass |
-/// | `Report` | id, mass, position, velocity (v^{n−½}), force (its own SPH sum at tⁿ) | id, mass, position, velocity |
+/// | `Report` | id, mass, position, velocity (v^{n−½}), force (its own SPH sum at tⁿ) | id, mass (own plus added), position, velocity |
 /// | `Advance` | id, velocity (prescribed, slaves), force (external, others) | id, force (external) |
 /// | `Advanced` | none | id, position (x^{n+1}), velocity (v^{n+½}) |
 #[repr(C)]

@@ -35,6 +35,7 @@ pub fn serve(
             channel.send(Message::failure(header.step, &e.to_string()))?;
             return Err(e);
         }
+        let clock = std::time::Instant::now();
         let answer = match header.message_kind() {
             Some(MessageKind::Initialise) => participant.initialise().map(|d| {
                 let mut m = d.into_message(header.step);
@@ -85,7 +86,10 @@ pub fn serve(
             }
         };
         match answer {
-            Ok(m) => channel.send(m)?,
+            Ok(mut m) => {
+                m.header.compute_s = clock.elapsed().as_secs_f64();
+                channel.send(m)?
+            }
             Err(e) => {
                 channel.send(Message::failure(header.step, &e.0))?;
                 return Err(ServeError::Participant(e.0));
