@@ -120,6 +120,25 @@ fn check(
         scene.estimated_steps,
         scene.estimated_memory as f64 / (1024.0 * 1024.0)
     );
+    for (i, interface) in c.interfaces.iter().enumerate() {
+        match interface {
+            hvi_case::coupling::Interface::Tied(t) => println!(
+                "  interfaces[{i}]: tied, slaves of `{}` in {:?} .. {:?} m onto `{}`",
+                t.sph_part, t.slaves.min, t.slaves.max, t.fe_segments
+            ),
+            hvi_case::coupling::Interface::Penalty(p) => println!(
+                "  interfaces[{i}]: penalty{}, parts {:?} against `{}`, stiffness scale {}, damping {}",
+                if p.bonded { " (bonded)" } else { "" },
+                p.sph_parts,
+                p.fe_segments,
+                p.stiffness_scale,
+                p.damping
+            ),
+        }
+    }
+    if let Some(m) = &c.mock {
+        println!("  mock partner: {m:?}");
+    }
     if c.fem.is_some() {
         let fem =
             fem_solver::FemSolver::new(&loaded, 1).map_err(|e| CliError::Usage(e.to_string()))?;

@@ -1,11 +1,12 @@
 //! Element-steps per second on a 100 × 100 × 10 (100k element) Al 6061-T6 plate whose
 //! centre is struck by a 1 km/s velocity pulse (plastic flow, shock, bulk viscosity,
-//! stiffness hourglass control), for 1 and 2 threads, with the share of the node and
-//! element phases. The issue's target is ≥ 2e6 element-steps/s per core.
+//! stiffness hourglass control), for 1 and 2 threads, with the share of step time in
+//! element forces (kinematics and nodal force assembly), hourglass control, stress update
+//! (constitutive) and nodal update. The issue's target is ≥ 2e6 element-steps/s per core.
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fem_solver::FemSolver;
+use fem_solver::{FemSolver, StepTimes};
 
 const CASE: &str = r#"
 name = "bench-plate"
@@ -68,24 +69,33 @@ fn bench(c: &mut Criterion) {
                 s.step(dt).expect("step");
             })
         });
-        // Phase shares and element-steps/s per thread over a fixed number of steps.
-        let (mut nodes, mut els) = (Duration::ZERO, Duration::ZERO);
+        // Element-steps/s per thread over a fixed number of plain steps, then the share of
+        // each phase from profiled steps (their per-element timers slow them down, so
+        // they are not used for the rate).
         let steps = 10;
         let start = Instant::now();
         for _ in 0..steps {
             let dt = s.stable_dt();
-            let t = s.step_timed(dt).expect("step");
-            nodes += t.nodes;
-            els += t.elements;
+            s.step(dt).expect("step");
         }
-        let wall = start.elapsed().as_secs_f64();
-        let rate = elements * steps as f64 / wall;
-        let total = (nodes + els).as_secs_f64();
+        let rate = elements * steps as f64 / start.elapsed().as_secs_f64();
+        let mut t = StepTimes::default();
+        for _ in 0..3 {
+            let dt = s.stable_dt();
+            let p = s.step_timed(dt).expect("step");
+            t.nodes += p.nodes;
+            t.forces += p.forces;
+            t.hourglass += p.hourglass;
+            t.stress += p.stress;
+        }
+        let pct = |d: Duration| 100.0 * d.as_secs_f64() / t.total().as_secs_f64();
         eprintln!(
-            "{threads} thread(s): {rate:.3e} element-steps/s ({:.3e} per thread); element phase {:.0} %, node phase {:.0} %",
+            "{threads} thread(s): {rate:.3e} element-steps/s ({:.3e} per thread); element forces {:.0} %, hourglass {:.0} %, stress update {:.0} %, nodal update {:.0} %",
             rate / threads as f64,
-            100.0 * els.as_secs_f64() / total,
-            100.0 * nodes.as_secs_f64() / total
+            pct(t.forces),
+            pct(t.hourglass),
+            pct(t.stress),
+            pct(t.nodes),
         );
     }
     group.finish();

@@ -2,12 +2,69 @@
 //! through `materials`, bulk viscosity, element energy, nodal forces and hourglass
 //! control (see the time-integration notes of [`crate::solver`]).
 
+use std::time::{Duration, Instant};
+
 use hvi_case::fem::HourglassForm;
 use materials::tensor::{cauchy, double_dot, symmetric_part};
 use materials::{Material, StressPoint};
 
 use crate::hex8::{self, Gradient};
 use crate::solver::Kernel;
+
+/// The parts of the element update that [`Laps`] times.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Phase {
+    /// Gather, B operators, velocity gradient, characteristic length, stress divergence,
+    /// time step.
+    Forces,
+    /// Hourglass vectors, generalised stresses and forces.
+    Hourglass,
+    /// Deviatoric update, bulk viscosity, EOS and energy.
+    Stress,
+}
+
+/// Phase timer of the element loop: [`NoClock`] in the normal step (compiles to
+/// nothing), [`Laps`] in the benchmark's profiled step.
+pub(crate) trait Clock: Send {
+    /// A clock whose first lap starts now.
+    fn start() -> Self;
+    /// Charges the time since the previous lap to `phase`.
+    fn lap(&mut self, phase: Phase);
+}
+
+/// The clock of the normal step.
+#[derive(Debug)]
+pub(crate) struct NoClock;
+
+impl Clock for NoClock {
+    #[inline(always)]
+    fn start() -> Self {
+        NoClock
+    }
+    #[inline(always)]
+    fn lap(&mut self, _: Phase) {}
+}
+
+/// Thread time spent in each [`Phase`] (indexed by the phase).
+#[derive(Debug)]
+pub(crate) struct Laps {
+    last: Instant,
+    pub(crate) spent: [Duration; 3],
+}
+
+impl Clock for Laps {
+    fn start() -> Self {
+        Laps {
+            last: Instant::now(),
+            spent: [Duration::ZERO; 3],
+        }
+    }
+    fn lap(&mut self, phase: Phase) {
+        let now = Instant::now();
+        self.spent[phase as usize] += now - self.last;
+        self.last = now;
+    }
+}
 
 /// Mutable state of one element for [`update_element`].
 pub(crate) struct ElementState<'a> {
@@ -27,9 +84,12 @@ pub(crate) struct ElementState<'a> {
 /// element has if it is removed at t^{n+1} (J/kg): then only its forces at t^n worked
 /// over the step, half the trapezoid, `e^n + ½ (Δt V S^n:D − (P^n + q^{n−½}) ΔV)/m`.
 /// `Err(volume)` when it inverts.
+///
+/// `rest` tells whether the update was a fixed point at rest (see [`at_rest`]): every
+/// node velocity zero and every output equal to its input.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(crate) fn update_element(
+pub(crate) fn update_element<C: Clock>(
     k: &Kernel,
     mat: &Material,
     conn: &[u32; 8],
@@ -38,6 +98,8 @@ pub(crate) fn update_element(
     v: &[[f64; 3]],
     dt: f64,
     st: ElementState<'_>,
+    rest: &mut bool,
+    clock: &mut C,
 ) -> Result<f64, f64> {
     let mut xn = [[0.0; 8]; 3];
     let mut vn = [[0.0; 8]; 3];
@@ -48,6 +110,8 @@ pub(crate) fn update_element(
             vn[i][a] = u[i];
         }
     }
+    let still = vn.iter().flatten().all(|&c| c == 0.0);
+    let before = still.then(|| Outputs::of(&st));
     let mut xh = xn;
     for i in 0..3 {
         for a in 0..8 {
@@ -61,6 +125,8 @@ pub(crate) fn update_element(
     }
     let l = half.velocity_gradient(&vn);
     let volume = g.volume;
+    let length = hex8::characteristic_length(&xn, volume);
+    clock.lap(Phase::Forces);
     let rho = mass / volume;
     let e_old = *st.energy;
     let s_old = st.point.deviatoric;
@@ -73,7 +139,6 @@ pub(crate) fn update_element(
     let dev_work = dt * half.volume * double_dot(&s_mid, &d);
 
     // Bulk viscosity (LS-DYNA theory manual, "Bulk viscosity"), compression only.
-    let length = hex8::characteristic_length(&xn, volume);
     let c_old = *st.sound_speed;
     let tr_d = l[0][0] + l[1][1] + l[2][2];
     let q = if tr_d < 0.0 {
@@ -96,6 +161,7 @@ pub(crate) fn update_element(
     *st.viscosity = q;
     *st.energy = e_new;
     *st.sound_speed = c;
+    clock.lap(Phase::Stress);
 
     // Stress divergence: f_iI = −σ_ij B_jI.
     let sig = cauchy(&st.point.deviatoric, p_new + q);
@@ -104,12 +170,14 @@ pub(crate) fn update_element(
         [sig[3], sig[1], sig[4]],
         [sig[5], sig[4], sig[2]],
     ];
-    let mut f = [[0.0; 3]; 8];
+    // Written in place: a local [[f64; 3]; 8] copied out at the end costs a memcpy call.
+    let f = &mut *st.force;
     for (a, fa) in f.iter_mut().enumerate() {
         for i in 0..3 {
             fa[i] = -(s3[i][0] * g.b[0][a] + s3[i][1] * g.b[1][a] + s3[i][2] * g.b[2][a]);
         }
     }
+    clock.lap(Phase::Forces);
 
     // Flanagan–Belytschko hourglass resistance on q̇_iα = Σ_I v_iI γ_αI.
     let gamma = g.hourglass_vectors(&xn);
@@ -167,7 +235,7 @@ pub(crate) fn update_element(
                 + qh[i][3] * gamma[3][a];
         }
     }
-    *st.force = f;
+    clock.lap(Phase::Hourglass);
 
     // Stable step: L_e / (Q + √(Q² + c²)), Q = C1 c + C0 L_e |ε̇v| in compression.
     let qb = if tr_d < 0.0 {
@@ -176,5 +244,62 @@ pub(crate) fn update_element(
         0.0
     };
     *st.dt = length / (qb + (qb * qb + c * c).sqrt());
+    *rest = before.is_some_and(|b| b == Outputs::of(&st));
+    clock.lap(Phase::Forces);
     Ok(e_removed)
+}
+
+/// What [`update_element`] writes, compared by value (`==`, so ±0 count as equal).
+#[derive(Clone, Copy, PartialEq)]
+struct Outputs {
+    volume: f64,
+    point: StressPoint,
+    pressure: f64,
+    viscosity: f64,
+    energy: f64,
+    hourglass: [[f64; 4]; 3],
+    hourglass_energy: f64,
+    sound_speed: f64,
+    dt: f64,
+    force: [[f64; 3]; 8],
+}
+
+impl Outputs {
+    #[inline(always)]
+    fn of(st: &ElementState<'_>) -> Self {
+        Outputs {
+            volume: *st.volume,
+            point: *st.point,
+            pressure: *st.pressure,
+            viscosity: *st.viscosity,
+            energy: *st.energy,
+            hourglass: *st.hourglass,
+            hourglass_energy: *st.hourglass_energy,
+            sound_speed: *st.sound_speed,
+            dt: *st.dt,
+            force: *st.force,
+        }
+    }
+}
+
+/// Whether an element may skip its update: its last update was a fixed point at rest
+/// (`rest`, from [`update_element`]) and all its nodes are still at rest.
+///
+/// Exactness. With every nodal velocity zero, x^{n+½} = x^{n+1} = x^n (the node update
+/// adds Δt·0), so B, V, L_e and the hourglass vectors are those of the last update; L = 0
+/// and q̇ = 0, hence D = W = 0, q = 0, ΔV = 0, and every term in which Δt appears is Δt
+/// times a zero (trial stress increment, deviatoric work, hourglass increment and work).
+/// The update is then a function of the element state alone, F(state), and the last
+/// update found F(state) = state. Applying F again gives the same state, and so on for as
+/// long as the nodes stay at rest: skipping leaves exactly what the updates would have
+/// written. (Zeros may differ in sign between the two, and a signed zero only ever meets
+/// sums, products and square roots here, never a division or a comparison that could
+/// tell them apart.) The erosion test is a function of the same unchanged state, and it
+/// was false after the last update. Example: an untouched element (S = 0, Q = 0, q = 0,
+/// e = 0, P = P(ρ0, 0) = 0 at ρ = ρ0) has σ = 0 and f = −σ·B − Q·γ = 0 (see the tests).
+#[inline(always)]
+pub(crate) fn at_rest(rest: bool, conn: &[u32; 8], v: &[[f64; 3]]) -> bool {
+    rest && conn
+        .iter()
+        .all(|&n| v[n as usize].iter().all(|&c| c == 0.0))
 }

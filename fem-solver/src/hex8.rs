@@ -117,25 +117,33 @@ const PERM: [[usize; 8]; 8] = [
 /// B_y from (z, x) and B_z from (x, y) in place of (y, z).
 #[inline(always)]
 fn b_component(y: &[f64; 8], z: &[f64; 8], out: &mut [f64; 8]) {
-    for (o, p) in out.iter_mut().zip(PERM) {
-        let y2 = y[p[1]];
-        let y3 = y[p[2]];
-        let y4 = y[p[3]];
-        let y5 = y[p[4]];
-        let y6 = y[p[5]];
-        let y8 = y[p[7]];
-        let z2 = z[p[1]];
-        let z3 = z[p[2]];
-        let z4 = z[p[3]];
-        let z5 = z[p[4]];
-        let z6 = z[p[5]];
-        let z8 = z[p[7]];
-        *o = (y2 * ((z6 - z3) - (z4 - z5))
-            + y3 * (z2 - z4)
-            + y4 * ((z3 - z8) - (z5 - z2))
-            + y5 * ((z8 - z6) - (z2 - z4))
-            + y6 * (z5 - z2)
-            + y8 * (z4 - z5))
+    // The operands are first permuted into arrays over the output node, so that the
+    // arithmetic runs lane-wise over the eight nodes (packed SIMD) with the same
+    // operations in the same order as the scalar formula.
+    let pick = |c: &[f64; 8], r: usize| -> [f64; 8] { std::array::from_fn(|i| c[PERM[i][r]]) };
+    let (y2, y3, y4, y5, y6, y8) = (
+        pick(y, 1),
+        pick(y, 2),
+        pick(y, 3),
+        pick(y, 4),
+        pick(y, 5),
+        pick(y, 7),
+    );
+    let (z2, z3, z4, z5, z6, z8) = (
+        pick(z, 1),
+        pick(z, 2),
+        pick(z, 3),
+        pick(z, 4),
+        pick(z, 5),
+        pick(z, 7),
+    );
+    for i in 0..8 {
+        out[i] = (y2[i] * ((z6[i] - z3[i]) - (z4[i] - z5[i]))
+            + y3[i] * (z2[i] - z4[i])
+            + y4[i] * ((z3[i] - z8[i]) - (z5[i] - z2[i]))
+            + y5[i] * ((z8[i] - z6[i]) - (z2[i] - z4[i]))
+            + y6[i] * (z5[i] - z2[i])
+            + y8[i] * (z4[i] - z5[i]))
             * (1.0 / 12.0);
     }
 }

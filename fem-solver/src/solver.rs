@@ -41,7 +41,7 @@ use materials::StressPoint;
 use materials::tensor::{cauchy, von_mises};
 use rayon::prelude::*;
 
-use crate::element_update::{ElementState, update_element};
+use crate::element_update::{Clock, ElementState, Laps, NoClock, Phase, at_rest, update_element};
 use crate::error::FemError;
 use crate::hex8::{self, Gradient};
 use crate::mesh::{DofMask, Mesh};
@@ -79,6 +79,9 @@ struct Elements {
     /// Stable time step (s).
     dt: Vec<f64>,
     eroded: Vec<bool>,
+    /// The last update was a fixed point with all nodes at rest (see
+    /// [`at_rest`]): the element skips its updates while its nodes stay at rest.
+    rest: Vec<bool>,
     /// Force on each of the element's nodes (N).
     force: Vec<[[f64; 3]; 8]>,
 }
@@ -276,6 +279,7 @@ impl FemSolver {
             sound_speed: vec![0.0; ne],
             dt: vec![0.0; ne],
             eroded: vec![false; ne],
+            rest: vec![false; ne],
             force: vec![[[0.0; 3]; 8]; ne],
         };
         let mut mass = vec![0.0; nn];
@@ -489,12 +493,44 @@ impl FemSolver {
     /// at t^n and the current external forces and added masses, then the element update
     /// that gives the forces at t^{n+1}. An element that inverts stops the run.
     pub fn step(&mut self, dt: f64) -> Result<(), FemError> {
-        self.step_timed(dt).map(|_| ())
+        self.advance::<NoClock>(dt).map(|_| ())
     }
 
-    /// [`step`](Self::step) that also reports the wall time of its two phases (for the
-    /// benchmark).
+    /// [`step`](Self::step), same results, that also reports where its wall time went
+    /// (for the benchmark). The element phases are timed per element, which makes this
+    /// step slower than [`step`](Self::step); their wall time is split between
+    /// [`StepTimes::forces`], [`StepTimes::hourglass`] and [`StepTimes::stress`] in
+    /// proportion to the thread time each took.
     pub fn step_timed(&mut self, dt: f64) -> Result<StepTimes, FemError> {
+        let (nodes, elements, laps) = self.advance::<Laps>(dt)?;
+        let spent = laps.iter().map(|l| l.spent).fold([0.0; 3], |mut a, s| {
+            for (ai, si) in a.iter_mut().zip(s) {
+                *ai += si.as_secs_f64();
+            }
+            a
+        });
+        let total: f64 = spent.iter().sum();
+        let share = |k: usize| {
+            if total > 0.0 {
+                elements.mul_f64(spent[k] / total)
+            } else {
+                std::time::Duration::ZERO
+            }
+        };
+        Ok(StepTimes {
+            nodes,
+            forces: share(Phase::Forces as usize),
+            hourglass: share(Phase::Hourglass as usize),
+            stress: share(Phase::Stress as usize),
+        })
+    }
+
+    /// One step with the element phases timed by `C`: the wall times of the node and
+    /// element phases and the clocks of the element chunks.
+    fn advance<C: Clock>(
+        &mut self,
+        dt: f64,
+    ) -> Result<(std::time::Duration, std::time::Duration, Vec<C>), FemError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(FemError::BadStep { dt });
         }
@@ -505,11 +541,8 @@ impl FemSolver {
         self.time += dt;
         self.steps += 1;
         self.dt_prev = dt;
-        self.element_update(dt)?;
-        Ok(StepTimes {
-            nodes: t1 - t0,
-            elements: t1.elapsed(),
-        })
+        let clocks = self.element_update::<C>(dt)?;
+        Ok((t1 - t0, t1.elapsed(), clocks))
     }
 
     fn node_update(&mut self, dt: f64) -> EnergyState {
@@ -600,7 +633,7 @@ impl FemSolver {
         }
     }
 
-    fn element_update(&mut self, dt: f64) -> Result<(), FemError> {
+    fn element_update<C: Clock>(&mut self, dt: f64) -> Result<Vec<C>, FemError> {
         let x = &self.x;
         let v = &self.v;
         let parts = &self.parts;
@@ -609,7 +642,7 @@ impl FemSolver {
         let conn = &el.conn;
         let part = &el.part;
         let emass = &el.mass;
-        let sums: Vec<ElementSums> = self.pool.install(|| {
+        let sums: Vec<(ElementSums, C)> = self.pool.install(|| {
             (
                 el.volume.par_chunks_mut(ELEMENT_CHUNK),
                 el.point.par_chunks_mut(ELEMENT_CHUNK),
@@ -621,18 +654,27 @@ impl FemSolver {
                 el.sound_speed.par_chunks_mut(ELEMENT_CHUNK),
                 el.dt.par_chunks_mut(ELEMENT_CHUNK),
                 el.eroded.par_chunks_mut(ELEMENT_CHUNK),
+                el.rest.par_chunks_mut(ELEMENT_CHUNK),
                 el.force.par_chunks_mut(ELEMENT_CHUNK),
             )
                 .into_par_iter()
                 .enumerate()
-                .map(|(c, (vol, pt, pr, qv, en, hg, hge, cs, edt, er, fo))| {
+                .map(|(c, (vol, pt, pr, qv, en, hg, hge, cs, edt, er, rs, fo))| {
                     let mut sums = ElementSums {
                         dt_min: f64::INFINITY,
                         ..ElementSums::default()
                     };
+                    let mut clock = C::start();
                     for j in 0..vol.len() {
                         let e = c * ELEMENT_CHUNK + j;
                         if er[j] {
+                            continue;
+                        }
+                        if at_rest(rs[j], &conn[e], v) {
+                            // Exactly what the update would write (see `at_rest`).
+                            sums.internal += emass[e] * en[j];
+                            sums.hourglass += hge[j];
+                            sums.dt_min = sums.dt_min.min(edt[j]);
                             continue;
                         }
                         let mat = &parts[part[e] as usize].material;
@@ -648,16 +690,17 @@ impl FemSolver {
                             dt: &mut edt[j],
                             force: &mut fo[j],
                         };
-                        let energy_if_eroded =
-                            match update_element(&kernel, mat, &conn[e], emass[e], x, v, dt, st) {
-                                Ok(e_removed) => e_removed,
-                                Err(volume) => {
-                                    if sums.inverted.is_none() {
-                                        sums.inverted = Some((e, volume));
-                                    }
-                                    continue;
+                        let energy_if_eroded = match update_element(
+                            &kernel, mat, &conn[e], emass[e], x, v, dt, st, &mut rs[j], &mut clock,
+                        ) {
+                            Ok(e_removed) => e_removed,
+                            Err(volume) => {
+                                if sums.inverted.is_none() {
+                                    sums.inverted = Some((e, volume));
                                 }
-                            };
+                                continue;
+                            }
+                        };
                         let erode = kernel
                             .erode_strain
                             .is_some_and(|lim| pt[j].plastic_strain >= lim)
@@ -677,10 +720,11 @@ impl FemSolver {
                             sums.dt_min = sums.dt_min.min(edt[j]);
                         }
                     }
-                    sums
+                    (sums, clock)
                 })
                 .collect()
         });
+        let (sums, clocks): (Vec<ElementSums>, Vec<C>) = sums.into_iter().unzip();
         let mut internal = 0.0;
         let mut hourglass = 0.0;
         let mut dt_min = f64::INFINITY;
@@ -702,7 +746,7 @@ impl FemSolver {
         self.internal = internal;
         self.hourglass = hourglass;
         self.stable_dt = self.cfl * dt_min;
-        Ok(())
+        Ok(clocks)
     }
 
     /// Largest stable time step for the next [`step`](Self::step): cfl · min over the
@@ -903,4 +947,95 @@ fn check_settings(file: &std::path::Path, fem: &FemModel) -> Result<(), FemError
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 12 × 12 × 4 Al plate whose corner x, y < 1.5 mm moves at 200 m/s in z: the rest
+    /// of the plate is untouched until the wave reaches it.
+    fn corner_impact(name: &str) -> FemSolver {
+        let dir = std::env::temp_dir().join(format!("fem-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch folder");
+        let lib = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/materials.toml");
+        let path = dir.join("corner.toml");
+        let case = format!(
+            r#"material_library = {:?}
+name = "corner"
+[time]
+end = 1.0e-6
+measure = 1.0e-6
+output_interval = 1.0e-6
+[metrics]
+kind = "taylor_bar"
+part = "plate"
+axis = "z"
+[fem]
+hourglass = {{ form = "stiffness", coefficient = 0.05 }}
+[[fem.parts]]
+name = "plate"
+material = "Al6061-T6"
+mesh = {{ type = "box", min = [0.0, 0.0, 0.0], max = [0.012, 0.012, 0.004], elements = [12, 12, 4] }}
+velocity_pulse = {{ axis = "x", center = 0.0, width = 0.003, amplitude = 200.0 }}
+"#,
+            lib.display().to_string()
+        );
+        std::fs::write(&path, case).expect("case file");
+        let loaded = hvi_case::load(&path, None, &[]).expect("case");
+        FemSolver::new(&loaded, 1).expect("solver")
+    }
+
+    #[test]
+    fn untouched_element_produces_zero_force_and_keeps_its_state() {
+        let mut s = corner_impact("untouched");
+        let far = (0..s.element_count())
+            .max_by(|&a, &b| {
+                let (ca, cb) = (
+                    s.element_reference_centroid(a),
+                    s.element_reference_centroid(b),
+                );
+                ca[0].total_cmp(&cb[0])
+            })
+            .expect("elements");
+        let initial = (s.el.point[far], s.el.pressure[far], s.el.energy[far]);
+        for _ in 0..2 {
+            let dt = s.stable_dt();
+            s.step(dt).expect("step");
+            assert_eq!(s.el.force[far], [[0.0; 3]; 8]);
+            assert_eq!(
+                (s.el.point[far], s.el.pressure[far], s.el.energy[far]),
+                initial
+            );
+        }
+        assert!(s.el.rest[far], "the far element is recognised as at rest");
+    }
+
+    #[test]
+    fn skipping_elements_at_rest_is_exact() {
+        let mut skip = corner_impact("skip");
+        let mut full = corner_impact("full");
+        let mut skipped = 0;
+        for _ in 0..20 {
+            let dt = skip.stable_dt();
+            assert_eq!(dt.to_bits(), full.stable_dt().to_bits());
+            skipped += skip.el.rest.iter().filter(|&&r| r).count();
+            // Never at rest: every element takes the full update.
+            full.el.rest.fill(false);
+            skip.step(dt).expect("step");
+            full.step(dt).expect("step");
+            let bits =
+                |v: &[[f64; 3]]| -> Vec<u64> { v.iter().flatten().map(|c| c.to_bits()).collect() };
+            assert_eq!(bits(&skip.x), bits(&full.x));
+            assert_eq!(bits(&skip.v), bits(&full.v));
+            assert_eq!(skip.el.point, full.el.point);
+            assert_eq!(skip.el.pressure, full.el.pressure);
+            assert_eq!(skip.el.energy, full.el.energy);
+            assert_eq!(skip.el.hourglass, full.el.hourglass);
+            assert_eq!(skip.el.force, full.el.force);
+            assert_eq!(skip.el.dt, full.el.dt);
+            assert_eq!(skip.energy_state(), full.energy_state());
+        }
+        assert!(skipped > 0, "some elements were skipped");
+    }
 }

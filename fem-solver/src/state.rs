@@ -39,11 +39,22 @@ impl EnergyState {
 /// Wall time of the phases of one step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepTimes {
-    /// Force gathering, velocity and position update, constraints, wall.
+    /// Nodal update: force gathering, velocity and position update, constraints, wall.
     pub nodes: std::time::Duration,
-    /// Kinematics, stress update (materials), bulk viscosity, element and hourglass
-    /// forces, time step.
-    pub elements: std::time::Duration,
+    /// Element forces: gather, kinematics (B operators, velocity gradient, length),
+    /// stress divergence, time step.
+    pub forces: std::time::Duration,
+    /// Hourglass vectors, generalised stresses and forces.
+    pub hourglass: std::time::Duration,
+    /// Stress update: deviatoric update (materials), bulk viscosity, EOS, energy.
+    pub stress: std::time::Duration,
+}
+
+impl StepTimes {
+    /// Wall time of the whole step.
+    pub fn total(&self) -> std::time::Duration {
+        self.nodes + self.forces + self.hourglass + self.stress
+    }
 }
 
 /// A gauge resolved to the element and node nearest its point.

@@ -10,7 +10,7 @@ use hvi_e2e::{binary, coupler, scratch, workspace};
 /// `metrics.json` without the fields that describe the run rather than its physics.
 fn physics(out: &Path) -> serde_json::Value {
     let mut m = hvi_e2e::metrics(out);
-    for key in ["wall_s", "transport"] {
+    for key in ["wall_s", "transport", "timing"] {
         m.as_object_mut().map(|o| o.remove(key));
     }
     m
@@ -49,14 +49,19 @@ fn leftovers(pid: u32) -> Vec<String> {
     out
 }
 
-#[test]
-fn threads_and_shared_memory_give_bitwise_identical_physics() {
+/// Runs `case` at the coarse resolution over threads and over shared memory and checks
+/// that the physics is bitwise the same; returns the metrics.
+fn same_physics(case: &str, files: &[&str]) -> serde_json::Value {
     let mut outs = Vec::new();
     for transport in ["threads", "shm"] {
-        let out = scratch(&format!("same-{transport}"));
+        let stem = Path::new(case)
+            .file_stem()
+            .unwrap_or_default()
+            .to_string_lossy();
+        let out = scratch(&format!("same-{stem}-{transport}"));
         let o = coupler(&[
             "run",
-            "cases/interface-pulse.toml",
+            case,
             "--resolution",
             "coarse",
             "--threads",
@@ -75,20 +80,46 @@ fn threads_and_shared_memory_give_bitwise_identical_physics() {
         outs.push(out);
     }
     let (a, b) = (&outs[0], &outs[1]);
-    for file in [
-        "history.csv",
-        "interface.csv",
-        "sph/history.csv",
-        "fem/history.csv",
-    ] {
-        assert!(read(&a.join(file)) == read(&b.join(file)), "{file} differs");
+    for file in files {
+        assert!(
+            read(&a.join(file)) == read(&b.join(file)),
+            "{case}: {file} differs"
+        );
     }
     let m = physics(a);
-    assert!(m["metrics"]["transmission_coefficient"].is_number(), "{m}");
-    assert_eq!(m, physics(b));
+    assert_eq!(m, physics(b), "{case}");
     for out in outs {
         let _ = std::fs::remove_dir_all(out);
     }
+    m
+}
+
+#[test]
+fn threads_and_shared_memory_give_bitwise_identical_physics() {
+    let m = same_physics(
+        "cases/interface-pulse.toml",
+        &[
+            "history.csv",
+            "interface.csv",
+            "sph/history.csv",
+            "fem/history.csv",
+        ],
+    );
+    assert!(m["metrics"]["transmission_coefficient"].is_number(), "{m}");
+}
+
+#[test]
+fn the_mock_wall_plays_the_same_over_threads_and_as_a_process() {
+    let m = same_physics(
+        "cases/mock-wall.toml",
+        &["history.csv", "interface.csv", "sph/history.csv"],
+    );
+    assert!(
+        m["metrics"]["momentum_ratio"]
+            .as_f64()
+            .is_some_and(|r| r < -0.9),
+        "{m}"
+    );
 }
 
 /// Children of `pid` whose command line starts with `program`.
