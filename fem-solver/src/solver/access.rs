@@ -1,0 +1,174 @@
+//! Read access to the model's state, for outputs, metrics and the coupling participant.
+use materials::StressPoint;
+use materials::tensor::{cauchy, von_mises};
+
+use super::{FemSolver, GaugePoint, SolverPart};
+use crate::mesh::Mesh;
+use crate::state::EnergyState;
+
+impl FemSolver {
+    /// Largest stable time step for the next [`step`](Self::step): cfl · min over the
+    /// active elements of L_e / (Q + √(Q² + c²)) (s); infinite when every element eroded.
+    pub fn stable_dt(&self) -> f64 {
+        self.stable_dt
+    }
+
+    /// Current time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Worker threads of the element and node loops.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// The mesh as built (reference positions, connectivity, sets).
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    pub fn parts(&self) -> &[SolverPart] {
+        &self.parts
+    }
+
+    /// Reader warnings (skipped keywords, element types).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Node positions x^n (m).
+    pub fn positions(&self) -> &[[f64; 3]] {
+        &self.x
+    }
+
+    /// Node velocities v^{n−½} (m/s): the velocities of the last step.
+    pub fn velocities(&self) -> &[[f64; 3]] {
+        &self.v
+    }
+
+    /// Node velocities v^{n−½} (m/s), writable: to prescribe motion (a mock partner, a
+    /// test) before the next [`step`](Self::step). Constrained components are zeroed
+    /// again by the step.
+    pub fn velocities_mut(&mut self) -> &mut [[f64; 3]] {
+        &mut self.v
+    }
+
+    /// Lumped nodal masses (kg), without the added mass.
+    pub fn nodal_masses(&self) -> &[f64] {
+        &self.mass
+    }
+
+    /// Slave mass carried by each node (kg).
+    pub fn added_masses(&self) -> &[f64] {
+        &self.added_mass
+    }
+
+    /// External nodal forces (N) for the next step; they stay until changed.
+    pub fn external_forces_mut(&mut self) -> &mut [[f64; 3]] {
+        &mut self.f_ext
+    }
+
+    /// Mass added to the nodes (kg), e.g. tied SPH slaves; it takes part in the
+    /// acceleration and the kinetic energy.
+    pub fn added_mass_mut(&mut self) -> &mut [f64] {
+        &mut self.added_mass
+    }
+
+    /// A named face-segment set (quads with outward normal, node indices).
+    pub fn segment_set(&self, name: &str) -> Option<&[[u32; 4]]> {
+        self.mesh.segment_sets.get(name).map(Vec::as_slice)
+    }
+
+    /// A named node set (node indices).
+    pub fn node_set(&self, name: &str) -> Option<&[u32]> {
+        self.mesh.node_sets.get(name).map(Vec::as_slice)
+    }
+
+    /// The gauges, resolved to elements and nodes.
+    pub fn gauges(&self) -> &[GaugePoint] {
+        &self.gauges
+    }
+
+    /// Energy and momentum at the start of the last step (t^n of that step), or `None`
+    /// before the first step.
+    pub fn energy_state(&self) -> Option<EnergyState> {
+        self.last_state
+    }
+
+    /// Elements eroded so far.
+    pub fn eroded_count(&self) -> usize {
+        self.eroded_count
+    }
+
+    pub fn element_count(&self) -> usize {
+        self.el.conn.len()
+    }
+
+    pub fn element_nodes(&self) -> &[[u32; 8]] {
+        &self.el.conn
+    }
+
+    /// Part index of each element.
+    pub fn element_parts(&self) -> &[u32] {
+        &self.el.part
+    }
+
+    /// EOS pressure of each element (Pa), compression positive.
+    pub fn element_pressure(&self) -> &[f64] {
+        &self.el.pressure
+    }
+
+    pub fn element_eroded(&self) -> &[bool] {
+        &self.el.eroded
+    }
+
+    /// Material state (deviatoric stress, plastic strain, temperature, spall flag).
+    pub fn element_points(&self) -> &[StressPoint] {
+        &self.el.point
+    }
+
+    /// Cauchy stress σ = S − (P + q) I of element `e` (Pa), Voigt order.
+    pub fn element_stress(&self, e: usize) -> [f64; 6] {
+        cauchy(
+            &self.el.point[e].deviatoric,
+            self.el.pressure[e] + self.el.viscosity[e],
+        )
+    }
+
+    /// Von Mises stress of element `e` (Pa).
+    pub fn element_von_mises(&self, e: usize) -> f64 {
+        von_mises(&self.el.point[e].deviatoric)
+    }
+
+    /// Element volume (m³) at the last update.
+    pub fn element_volume(&self, e: usize) -> f64 {
+        self.el.volume[e]
+    }
+
+    /// Element mass (kg).
+    pub fn element_mass(&self, e: usize) -> f64 {
+        self.el.mass[e]
+    }
+
+    /// Centroid of element `e` in the reference (initial) configuration (m).
+    pub fn element_reference_centroid(&self, e: usize) -> [f64; 3] {
+        let mut c = [0.0; 3];
+        for &n in &self.el.conn[e] {
+            for i in 0..3 {
+                c[i] += self.mesh.positions[n as usize][i] / 8.0;
+            }
+        }
+        c
+    }
+
+    /// Index of the part called `name`.
+    pub fn part_index(&self, name: &str) -> Option<usize> {
+        self.parts.iter().position(|p| p.name == name)
+    }
+}
