@@ -133,11 +133,15 @@ fn measure(
 ) -> Result<(Values, Values), CouplerError> {
     let mut metrics = Values::new();
     let mut reference = Values::new();
+    let mut contact = 0.0;
     for sub in ["sph", "fem"] {
         let path = out.join(sub).join("metrics.json");
         if let Ok(text) = std::fs::read_to_string(&path) {
             let v: Value = serde_json::from_str(&text)
                 .map_err(|e| CouplerError::Setup(format!("{}: not JSON: {e}", path.display())))?;
+            if let Some(t) = v["contact_time_s"].as_f64() {
+                contact = t;
+            }
             for (key, into) in [("metrics", &mut metrics), ("reference", &mut reference)] {
                 if let Some(m) = v[key].as_object() {
                     for (k, x) in m {
@@ -191,6 +195,9 @@ fn measure(
                     metrics.insert("momentum_balance_error".into(), (now - total) / total);
                 }
             }
+        }
+        MetricsSettings::DebrisCloud(m) => {
+            crate::arrival::measure(loaded, m, out, contact, &mut metrics, &mut reference)?
         }
         _ => {}
     }

@@ -5,6 +5,7 @@ pub mod forces;
 pub mod gauges;
 pub mod guards;
 pub mod kernel;
+mod measurement;
 pub mod metrics;
 pub mod neighbours;
 pub mod output;

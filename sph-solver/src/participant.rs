@@ -23,17 +23,24 @@
 //! during `advance` at the case's output and history intervals (gauges every step) and
 //! closed by `finalise`. `history.csv` holds the balances that [`Summary`] reports, so
 //! prescribed particles' mass, momentum and kinetic energy are not in it.
+//!
+//! A case whose `[metrics]` are a `debris_cloud` is measured here as in `sph-solver
+//! run` (the debris and the crater are SPH material): at the first step that reaches
+//! the measurement time, and at the frames before it for the front-speed cross-check.
+//! `finalise` writes them to `metrics.json` in the output folder, where the coupler
+//! reads them.
 
 use std::path::PathBuf;
 
 use hvi_case::coupling::{Interface, SphGauge};
-use hvi_case::{Aabb, LoadedCase, TimeSettings};
+use hvi_case::{Aabb, LoadedCase, MetricsSettings, TimeSettings};
 use hvi_protocol::{
     Advanced, InterfaceDescription, Participant, ParticipantError, Record, Report, Role, Summary,
 };
 
 use crate::gauges::GaugeRecorder;
-use crate::output::{HistoryRow, HistoryWriter, OutputError, ParaviewSeries};
+use crate::measurement::Measurement;
+use crate::output::{HistoryRow, HistoryWriter, MetricsReport, OutputError, ParaviewSeries};
 use crate::{Solver, SolverState, SphError};
 
 /// Name under which the SPH solver joins a coupled run.
@@ -87,6 +94,22 @@ pub struct SphParticipant {
     time: TimeSettings,
     schedule: Schedule,
     checkpoint: Option<Checkpoint>,
+    debris: Option<DebrisMeasurement>,
+}
+
+/// The debris-cloud measurement of a coupled run.
+#[derive(Debug)]
+struct DebrisMeasurement {
+    measurement: Measurement,
+    /// First contact (s).
+    contact: f64,
+    /// Measurement time: contact + the case's `time.measure`, at most its end (s).
+    at: f64,
+    /// Time of the step that took it (s).
+    taken: Option<f64>,
+    case: String,
+    resolution: String,
+    reference: std::collections::BTreeMap<String, f64>,
 }
 
 fn inside(b: &Aabb, x: &[f64; 3]) -> bool {
@@ -157,6 +180,22 @@ impl SphParticipant {
         let candidates: Vec<u32> = (0..p.len() as u32)
             .filter(|&id| selected[id as usize])
             .collect();
+        let debris = match &case.case.metrics {
+            MetricsSettings::DebrisCloud(_) => {
+                let (measurement, contact) = Measurement::new(case, &solver)?;
+                let c = &case.case;
+                Some(DebrisMeasurement {
+                    measurement,
+                    contact,
+                    at: (contact + c.time.measure).min(c.time.end),
+                    taken: None,
+                    case: c.name.clone(),
+                    resolution: case.resolution.clone().unwrap_or_default(),
+                    reference: c.reference.clone(),
+                })
+            }
+            _ => None,
+        };
         let mut participant = Self {
             slave: vec![false; candidates.len()],
             last_position: vec![[0.0; 3]; candidates.len()],
@@ -174,6 +213,7 @@ impl SphParticipant {
                 next_history: 0.0,
             },
             checkpoint: None,
+            debris,
             solver,
         };
         participant.refresh_index();
@@ -272,7 +312,14 @@ impl SphParticipant {
             g.record(&self.solver)?;
         }
         if t >= self.schedule.next_frame - eps {
-            o.series.write_frame(&self.solver.snapshot().view())?;
+            let snap = self.solver.snapshot();
+            o.series.write_frame(&snap.view())?;
+            if let Some(d) = self.debris.as_mut()
+                && t > d.contact + eps
+                && t < d.at - eps
+            {
+                d.measurement.at_frame(&snap.view());
+            }
             self.schedule.last_frame = t;
             while self.schedule.next_frame <= t + eps && self.time.output_interval > 0.0 {
                 self.schedule.next_frame += self.time.output_interval;
@@ -406,6 +453,15 @@ impl Participant for SphParticipant {
         self.write_before_step().map_err(output_error)?;
         let info = self.solver.advance(dt).map_err(|e| self.stopped(e))?;
         self.prepared = false;
+        let now = self.solver.time();
+        if let Some(d) = self.debris.as_mut()
+            && d.taken.is_none()
+            && now >= d.at - 1e-9 * self.time.end
+        {
+            d.measurement
+                .at_measure_time(&self.solver.snapshot().view());
+            d.taken = Some(now);
+        }
         if record && let Some(o) = self.outputs.as_mut() {
             let row = HistoryRow::from_energies(&info.energies, step, dt);
             o.history.write(&row).map_err(output_error)?;
@@ -474,6 +530,24 @@ impl Participant for SphParticipant {
         o.history.finish().map_err(output_error)?;
         if let Some(g) = o.gauges {
             g.finish().map_err(output_error)?;
+        }
+        if let (Some(d), Some(dir)) = (&self.debris, &self.out) {
+            let mut report = MetricsReport::new(d.case.clone(), d.resolution.clone());
+            report.t_end_s = self.solver.time();
+            report.steps = self.solver.step_count();
+            report.particles = self.solver.particles.len();
+            report.threads = self.solver.threads();
+            report.transport = "coupled".into();
+            report.measure_time_s = Some(self.time.measure);
+            report.contact_time_s = Some(d.contact);
+            let metrics = d.measurement.finish(&mut report);
+            if let Some(taken) = d.taken {
+                report.add_diagnostic("measured_at_s", taken);
+            }
+            report.set_metrics(metrics, d.reference.clone());
+            report
+                .write(&dir.join("metrics.json"))
+                .map_err(output_error)?;
         }
         Ok(())
     }

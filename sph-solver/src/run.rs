@@ -10,21 +10,15 @@
 //! half-written folder is never presented as a result. A run stopped by a stability
 //! guard ([`crate::guards`]) also writes a last ParaView frame of the offending state.
 
-use std::collections::BTreeMap;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use hvi_case::{Axis, DebrisCloudSettings, LoadedCase, MetricsSettings, Shape};
+use hvi_case::LoadedCase;
 
-use crate::metrics::debris::{
-    DebrisCloudMetrics, PlateGeometry, SensitivityTable, debris_cloud, front_speed_km_s,
-    sensitivity,
-};
-use crate::metrics::shock::ShockTracker;
-use crate::metrics::wave::WaveTracker;
+pub(crate) use crate::measurement::Measurement;
 use crate::output::{EnergyBalance, HistoryRow, MetricsReport, OutputError, write_report_md};
 use crate::{Solver, SphError};
 
@@ -52,114 +46,8 @@ pub enum RunError {
     Solver(#[from] SphError),
     #[error(transparent)]
     Output(#[from] OutputError),
-    #[error("case `{case}`: {message}")]
-    Setup { case: String, message: String },
     #[error("interrupted at step {step}, t = {time:.6e} s")]
     Interrupted { step: u64, time: f64 },
-}
-
-/// Extent of a shape along an axis (min, max).
-fn axial_extent(shape: &Shape, axis: Axis) -> [f64; 2] {
-    let k = axis.index();
-    match shape {
-        Shape::Box { min, max } => [min[k], max[k]],
-        Shape::Sphere { center, radius } => [center[k] - radius, center[k] + radius],
-        Shape::Cylinder {
-            base,
-            axis: a,
-            radius,
-            length,
-        } => {
-            if a.index() == k {
-                [base[k], base[k] + length]
-            } else {
-                [base[k] - radius, base[k] + radius]
-            }
-        }
-    }
-}
-
-fn shape_centre(shape: &Shape) -> [f64; 3] {
-    match shape {
-        Shape::Box { min, max } => [
-            0.5 * (min[0] + max[0]),
-            0.5 * (min[1] + max[1]),
-            0.5 * (min[2] + max[2]),
-        ],
-        Shape::Sphere { center, .. } => *center,
-        Shape::Cylinder {
-            base, axis, length, ..
-        } => {
-            let mut c = *base;
-            c[axis.index()] += 0.5 * length;
-            c
-        }
-    }
-}
-
-/// Time at which the lattice surfaces of two parts meet, moving at their initial axial
-/// velocities: the gap between the outermost particle layers (half a spacing beyond the
-/// particle centres) over the closing speed. Zero when they touch at t = 0.
-fn contact_time(
-    solver: &Solver,
-    case: &LoadedCase,
-    striker: usize,
-    target: usize,
-    axis: Axis,
-) -> f64 {
-    let k = axis.index();
-    let p = &solver.particles;
-    let (mut front, mut face) = (f64::NEG_INFINITY, f64::INFINITY);
-    for i in 0..p.len() {
-        if p.part[i] as usize == striker {
-            front = front.max(p.position[i][k]);
-        } else if p.part[i] as usize == target {
-            face = face.min(p.position[i][k]);
-        }
-    }
-    let gap = (face - 0.5 * case.part_spacing(target)) - (front + 0.5 * case.part_spacing(striker));
-    let closing = case.case.parts[striker].velocity[k] - case.case.parts[target].velocity[k];
-    if gap <= 0.0 || closing <= 0.0 {
-        0.0
-    } else {
-        gap / closing
-    }
-}
-
-/// Share of the full plane covered by the model: ½ per symmetry plane through the
-/// impact axis.
-fn symmetry_fraction(case: &LoadedCase, axis: Axis, centre: [f64; 3]) -> f64 {
-    case.case
-        .symmetry
-        .iter()
-        .filter(|s| s.axis != axis && (s.position - centre[s.axis.index()]).abs() < 1e-12)
-        .map(|_| 0.5)
-        .product()
-}
-
-enum Measurement {
-    Debris {
-        settings: DebrisCloudSettings,
-        geometry: PlateGeometry,
-        fraction: f64,
-        /// The measurement at the last ParaView frame before the measurement time.
-        previous: Option<Box<DebrisCloudMetrics>>,
-        at_measure: Option<Box<(DebrisCloudMetrics, SensitivityTable)>>,
-    },
-    Shock(ShockTracker),
-    Wave(WaveTracker),
-}
-
-fn setup_error(case: &LoadedCase, message: impl Into<String>) -> RunError {
-    RunError::Setup {
-        case: case.case.name.clone(),
-        message: message.into(),
-    }
-}
-
-fn part(case: &LoadedCase, name: &str) -> Result<usize, RunError> {
-    case.part_index(name)
-        .ok_or_else(|| setup_error(case, format!("no part `{name}`")))
 }
 
 struct Progress {
@@ -229,78 +117,7 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
     let c = &case.case;
     let mut solver = Solver::new(case, options.threads)?;
     let particles = solver.particles.len();
-    let (mut measurement, contact) = match &c.metrics {
-        MetricsSettings::DebrisCloud(m) => {
-            let (pi, ti) = (part(case, &m.projectile)?, part(case, &m.target)?);
-            let target = &c.parts[ti];
-            let [front_face, rear_face] = axial_extent(&target.shape, m.axis);
-            let speed = c.parts[pi].velocity[m.axis.index()].abs();
-            let centre = shape_centre(&c.parts[pi].shape);
-            let others: Vec<usize> = (0..3).filter(|&k| k != m.axis.index()).collect();
-            let geometry = PlateGeometry {
-                axis: m.axis,
-                front_face,
-                rear_face,
-                areal_density: case.material_of(ti).density * (rear_face - front_face),
-                impact_speed: speed,
-                center: [centre[others[0]], centre[others[1]]],
-                spacing: case.part_spacing(ti),
-            };
-            let fraction = symmetry_fraction(case, m.axis, centre);
-            let contact = m
-                .contact_time
-                .unwrap_or_else(|| contact_time(&solver, case, pi, ti, m.axis));
-            let measurement = Measurement::Debris {
-                settings: m.clone(),
-                geometry,
-                fraction,
-                previous: None,
-                at_measure: None,
-            };
-            (measurement, contact)
-        }
-        MetricsSettings::Shock(m) => {
-            let (fi, ti) = (part(case, &m.flyer)?, part(case, &m.target)?);
-            let extent = axial_extent(&c.parts[ti].shape, m.axis);
-            let contact = m
-                .contact_time
-                .unwrap_or_else(|| contact_time(&solver, case, fi, ti, m.axis));
-            (
-                Measurement::Shock(ShockTracker::new(
-                    m.axis,
-                    ti as u16,
-                    extent,
-                    case.part_spacing(ti),
-                )),
-                contact,
-            )
-        }
-        MetricsSettings::WaveSpeed(m) => {
-            let bi = part(case, &m.part)?;
-            let pulse = c.parts[bi].velocity_pulse.as_ref().ok_or_else(|| {
-                setup_error(
-                    case,
-                    format!("part `{}` has no velocity_pulse to track", m.part),
-                )
-            })?;
-            let extent = axial_extent(&c.parts[bi].shape, m.axis);
-            let tracker = WaveTracker::new(
-                m.axis,
-                Some(bi as u16),
-                extent,
-                pulse.center,
-                pulse.width,
-                case.part_spacing(bi),
-            );
-            (Measurement::Wave(tracker), 0.0)
-        }
-        other => {
-            return Err(setup_error(
-                case,
-                format!("metrics kind {other:?} is not an SPH measurement"),
-            ));
-        }
-    };
+    let (mut measurement, contact) = Measurement::new(case, &solver)?;
     let t_end = c.time.end;
     let t_measure = (contact + c.time.measure).min(t_end);
 
@@ -350,41 +167,13 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
             outputs.series.write_frame(&snap.view())?;
             last_frame = t;
             next_output += c.time.output_interval;
-            if let Measurement::Debris {
-                settings,
-                geometry,
-                fraction,
-                previous,
-                at_measure: None,
-            } = &mut measurement
-                && t > contact + eps
-                && t < t_measure - eps
-            {
-                *previous = Some(Box::new(debris_cloud(
-                    &snap.view(),
-                    geometry,
-                    settings,
-                    *fraction,
-                )));
+            if t > contact + eps && t < t_measure - eps {
+                measurement.at_frame(&snap.view());
             }
         }
         if !measured && t >= t_measure - eps {
             measured = true;
-            if let Measurement::Debris {
-                settings,
-                geometry,
-                fraction,
-                at_measure,
-                ..
-            } = &mut measurement
-            {
-                let snap = solver.snapshot();
-                let view = snap.view();
-                *at_measure = Some(Box::new((
-                    debris_cloud(&view, geometry, settings, *fraction),
-                    sensitivity(&view, geometry, settings, *fraction),
-                )));
-            }
+            measurement.at_measure_time(&solver.snapshot().view());
         }
         if t >= t_end - eps {
             if last_frame < t {
@@ -454,38 +243,7 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
     report.contact_time_s = Some(contact);
     let initial = initial_energy.unwrap_or(0.0);
     report.energy = EnergyBalance::new(initial, last_row.total_j);
-    let mut metrics = BTreeMap::new();
-    match &measurement {
-        Measurement::Debris {
-            previous,
-            at_measure,
-            ..
-        } => {
-            if let Some(measured) = at_measure {
-                let (m, table) = measured.as_ref();
-                metrics.extend(m.to_map());
-                report.add_debris_details(m);
-                report.sensitivity = Some(table.clone());
-                if let Some(v) = previous.as_ref().and_then(|p| front_speed_km_s(p, m)) {
-                    report.add_diagnostic("debris_cloud_front_speed_dzdt_km_s", v);
-                }
-            }
-        }
-        Measurement::Shock(tracker) => match tracker.finish() {
-            Ok(m) => {
-                metrics.extend(m.to_map());
-                report.add_shock_details(&m);
-            }
-            Err(e) => report.unavailable.push(format!("shock: {e}")),
-        },
-        Measurement::Wave(tracker) => match tracker.finish() {
-            Ok(m) => {
-                metrics.extend(m.to_map());
-                report.add_wave_details(&m);
-            }
-            Err(e) => report.unavailable.push(format!("wave: {e}")),
-        },
-    }
+    let metrics = measurement.finish(&mut report);
     report.set_metrics(metrics, c.reference.clone());
     let times = solver.stage_times();
     let total = times.total().max(f64::MIN_POSITIVE);

@@ -368,6 +368,18 @@ pub struct DebrisCloudSettings {
     /// Time of first contact (s); computed from the geometry when absent.
     #[serde(default)]
     pub contact_time: Option<f64>,
+    /// `[[fem.gauges]]` in the target's FE ring whose stress-wave arrival a coupled run
+    /// reports: the first time the gauge's von Mises stress exceeds
+    /// `arrival_threshold` of its peak, against r / c_L from the impact point.
+    #[serde(default)]
+    pub fe_gauges: Vec<String>,
+    /// Fraction of a gauge's peak that marks the wave's arrival.
+    #[serde(default = "default_arrival_threshold")]
+    pub arrival_threshold: f64,
+}
+
+fn default_arrival_threshold() -> f64 {
+    0.1
 }
 
 fn default_axis() -> Axis {

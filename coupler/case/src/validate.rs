@@ -388,6 +388,16 @@ fn check_metrics(case: &Case, c: &Checker<'_, '_>) -> Check {
                 || format!("must lie in (0, 1], got {}", m.hole_density_threshold),
             )?;
             c.positive(m.slab_half_width, &key("slab_half_width"), "")?;
+            for g in &m.fe_gauges {
+                gauge("fe_gauges", g)?;
+            }
+            c.ensure(
+                m.arrival_threshold.is_finite()
+                    && m.arrival_threshold > 0.0
+                    && m.arrival_threshold < 1.0,
+                &key("arrival_threshold"),
+                || format!("must lie in (0, 1), got {}", m.arrival_threshold),
+            )?;
         }
         MetricsSettings::Shock(m) => {
             part("flyer", &m.flyer)?;

@@ -12,6 +12,8 @@ fn settings() -> DebrisCloudSettings {
         hole_density_threshold: 0.5,
         slab_half_width: 1.0,
         contact_time: None,
+        fe_gauges: Vec::new(),
+        arrival_threshold: 0.1,
     }
 }
 

@@ -1,0 +1,268 @@
+//! What an SPH run measures for its case's `[metrics]`: the debris cloud and crater at
+//! the measurement time (REFERENCE.md, "Metric definitions"), the shock of a flyer
+//! plate, or the speed of an elastic wave. Shared by `sph-solver run` and the SPH
+//! participant of a coupled run, so both measure alike.
+use std::collections::BTreeMap;
+
+use hvi_case::{Axis, DebrisCloudSettings, LoadedCase, MetricsSettings, Shape};
+
+use crate::metrics::debris::{
+    DebrisCloudMetrics, PlateGeometry, SensitivityTable, debris_cloud, front_speed_km_s,
+    sensitivity,
+};
+use crate::metrics::shock::ShockTracker;
+use crate::metrics::wave::WaveTracker;
+use crate::output::MetricsReport;
+use crate::{ParticleView, Solver, SphError};
+
+/// Extent of a shape along an axis (min, max).
+fn axial_extent(shape: &Shape, axis: Axis) -> [f64; 2] {
+    let k = axis.index();
+    match shape {
+        Shape::Box { min, max } => [min[k], max[k]],
+        Shape::Sphere { center, radius } => [center[k] - radius, center[k] + radius],
+        Shape::Cylinder {
+            base,
+            axis: a,
+            radius,
+            length,
+        } => {
+            if a.index() == k {
+                [base[k], base[k] + length]
+            } else {
+                [base[k] - radius, base[k] + radius]
+            }
+        }
+    }
+}
+
+fn shape_centre(shape: &Shape) -> [f64; 3] {
+    match shape {
+        Shape::Box { min, max } => [
+            0.5 * (min[0] + max[0]),
+            0.5 * (min[1] + max[1]),
+            0.5 * (min[2] + max[2]),
+        ],
+        Shape::Sphere { center, .. } => *center,
+        Shape::Cylinder {
+            base, axis, length, ..
+        } => {
+            let mut c = *base;
+            c[axis.index()] += 0.5 * length;
+            c
+        }
+    }
+}
+
+/// Time at which the lattice surfaces of two parts meet, moving at their initial axial
+/// velocities: the gap between the outermost particle layers (half a spacing beyond the
+/// particle centres) over the closing speed. Zero when they touch at t = 0.
+fn contact_time(
+    solver: &Solver,
+    case: &LoadedCase,
+    striker: usize,
+    target: usize,
+    axis: Axis,
+) -> f64 {
+    let k = axis.index();
+    let p = &solver.particles;
+    let (mut front, mut face) = (f64::NEG_INFINITY, f64::INFINITY);
+    for i in 0..p.len() {
+        if p.part[i] as usize == striker {
+            front = front.max(p.position[i][k]);
+        } else if p.part[i] as usize == target {
+            face = face.min(p.position[i][k]);
+        }
+    }
+    let gap = (face - 0.5 * case.part_spacing(target)) - (front + 0.5 * case.part_spacing(striker));
+    let closing = case.case.parts[striker].velocity[k] - case.case.parts[target].velocity[k];
+    if gap <= 0.0 || closing <= 0.0 {
+        0.0
+    } else {
+        gap / closing
+    }
+}
+
+/// Share of the full plane covered by the model: ½ per symmetry plane through the
+/// impact axis.
+fn symmetry_fraction(case: &LoadedCase, axis: Axis, centre: [f64; 3]) -> f64 {
+    case.case
+        .symmetry
+        .iter()
+        .filter(|s| s.axis != axis && (s.position - centre[s.axis.index()]).abs() < 1e-12)
+        .map(|_| 0.5)
+        .product()
+}
+
+/// A measurement in progress.
+#[derive(Debug)]
+pub(crate) enum Measurement {
+    Debris {
+        settings: DebrisCloudSettings,
+        geometry: PlateGeometry,
+        fraction: f64,
+        /// The measurement at the last ParaView frame before the measurement time.
+        previous: Option<Box<DebrisCloudMetrics>>,
+        at_measure: Option<Box<(DebrisCloudMetrics, SensitivityTable)>>,
+    },
+    Shock(ShockTracker),
+    Wave(WaveTracker),
+}
+
+fn setup_error(case: &LoadedCase, message: impl Into<String>) -> SphError {
+    SphError::Setup(format!("case `{}`: {}", case.case.name, message.into()))
+}
+
+fn part(case: &LoadedCase, name: &str) -> Result<usize, SphError> {
+    case.part_index(name)
+        .ok_or_else(|| setup_error(case, format!("no part `{name}`")))
+}
+
+impl Measurement {
+    /// The measurement the case asks for, and the time of first contact (s) that the
+    /// measurement time counts from.
+    pub(crate) fn new(case: &LoadedCase, solver: &Solver) -> Result<(Self, f64), SphError> {
+        let c = &case.case;
+        Ok(match &c.metrics {
+            MetricsSettings::DebrisCloud(m) => {
+                let (pi, ti) = (part(case, &m.projectile)?, part(case, &m.target)?);
+                let target = &c.parts[ti];
+                let [front_face, rear_face] = axial_extent(&target.shape, m.axis);
+                let speed = c.parts[pi].velocity[m.axis.index()].abs();
+                let centre = shape_centre(&c.parts[pi].shape);
+                let others: Vec<usize> = (0..3).filter(|&k| k != m.axis.index()).collect();
+                let geometry = PlateGeometry {
+                    axis: m.axis,
+                    front_face,
+                    rear_face,
+                    areal_density: case.material_of(ti).density * (rear_face - front_face),
+                    impact_speed: speed,
+                    center: [centre[others[0]], centre[others[1]]],
+                    spacing: case.part_spacing(ti),
+                };
+                let fraction = symmetry_fraction(case, m.axis, centre);
+                let contact = m
+                    .contact_time
+                    .unwrap_or_else(|| contact_time(solver, case, pi, ti, m.axis));
+                let measurement = Measurement::Debris {
+                    settings: m.clone(),
+                    geometry,
+                    fraction,
+                    previous: None,
+                    at_measure: None,
+                };
+                (measurement, contact)
+            }
+            MetricsSettings::Shock(m) => {
+                let (fi, ti) = (part(case, &m.flyer)?, part(case, &m.target)?);
+                let extent = axial_extent(&c.parts[ti].shape, m.axis);
+                let contact = m
+                    .contact_time
+                    .unwrap_or_else(|| contact_time(solver, case, fi, ti, m.axis));
+                (
+                    Measurement::Shock(ShockTracker::new(
+                        m.axis,
+                        ti as u16,
+                        extent,
+                        case.part_spacing(ti),
+                    )),
+                    contact,
+                )
+            }
+            MetricsSettings::WaveSpeed(m) => {
+                let bi = part(case, &m.part)?;
+                let pulse = c.parts[bi].velocity_pulse.as_ref().ok_or_else(|| {
+                    setup_error(
+                        case,
+                        format!("part `{}` has no velocity_pulse to track", m.part),
+                    )
+                })?;
+                let extent = axial_extent(&c.parts[bi].shape, m.axis);
+                let tracker = WaveTracker::new(
+                    m.axis,
+                    Some(bi as u16),
+                    extent,
+                    pulse.center,
+                    pulse.width,
+                    case.part_spacing(bi),
+                );
+                (Measurement::Wave(tracker), 0.0)
+            }
+            other => {
+                return Err(setup_error(
+                    case,
+                    format!("metrics kind {other:?} is not an SPH measurement"),
+                ));
+            }
+        })
+    }
+
+    /// Debris: the cloud at a ParaView frame before the measurement time, kept for the
+    /// dz/dt cross-check of the front speed.
+    pub(crate) fn at_frame(&mut self, view: &ParticleView) {
+        if let Measurement::Debris {
+            settings,
+            geometry,
+            fraction,
+            previous,
+            at_measure: None,
+        } = self
+        {
+            *previous = Some(Box::new(debris_cloud(view, geometry, settings, *fraction)));
+        }
+    }
+
+    /// Debris: the cloud, crater and their sensitivity at the measurement time.
+    pub(crate) fn at_measure_time(&mut self, view: &ParticleView) {
+        if let Measurement::Debris {
+            settings,
+            geometry,
+            fraction,
+            at_measure,
+            ..
+        } = self
+        {
+            *at_measure = Some(Box::new((
+                debris_cloud(view, geometry, settings, *fraction),
+                sensitivity(view, geometry, settings, *fraction),
+            )));
+        }
+    }
+
+    /// The metrics measured, with their details added to `report`.
+    pub(crate) fn finish(&self, report: &mut MetricsReport) -> BTreeMap<String, f64> {
+        let mut metrics = BTreeMap::new();
+        match self {
+            Measurement::Debris {
+                previous,
+                at_measure,
+                ..
+            } => {
+                if let Some(measured) = at_measure {
+                    let (m, table) = measured.as_ref();
+                    metrics.extend(m.to_map());
+                    report.add_debris_details(m);
+                    report.sensitivity = Some(table.clone());
+                    if let Some(v) = previous.as_ref().and_then(|p| front_speed_km_s(p, m)) {
+                        report.add_diagnostic("debris_cloud_front_speed_dzdt_km_s", v);
+                    }
+                }
+            }
+            Measurement::Shock(tracker) => match tracker.finish() {
+                Ok(m) => {
+                    metrics.extend(m.to_map());
+                    report.add_shock_details(&m);
+                }
+                Err(e) => report.unavailable.push(format!("shock: {e}")),
+            },
+            Measurement::Wave(tracker) => match tracker.finish() {
+                Ok(m) => {
+                    metrics.extend(m.to_map());
+                    report.add_wave_details(&m);
+                }
+                Err(e) => report.unavailable.push(format!("wave: {e}")),
+            },
+        }
+        metrics
+    }
+}
