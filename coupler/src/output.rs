@@ -39,7 +39,7 @@ impl Output {
         let mut interface = create(&dir.join("interface.csv"))?;
         writeln!(
             history,
-            "t_s,dt_s,sph_kinetic_j,sph_internal_j,sph_removed_j,fe_kinetic_j,fe_internal_j,fe_hourglass_j,fe_eroded_j,interface_work_j,penalty_energy_j,total_j,energy_error_j,momentum_x,momentum_y,momentum_z,active_particles,active_elements"
+            "t_s,dt_s,sph_kinetic_j,sph_internal_j,sph_removed_j,fe_kinetic_j,fe_internal_j,fe_hourglass_j,fe_eroded_j,interface_work_j,penalty_energy_j,total_j,energy_error_j,momentum_x,momentum_y,momentum_z,mass_kg,active_particles,active_elements"
         )
         .map_err(|e| CouplerError::io(dir, e))?;
         writeln!(
@@ -63,7 +63,7 @@ impl Output {
         let m = r.totals.momentum();
         writeln!(
             self.history,
-            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{}",
+            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{}",
             r.totals.time,
             r.dt,
             p.kinetic,
@@ -80,6 +80,7 @@ impl Output {
             m[0],
             m[1],
             m[2],
+            p.mass + s.mass,
             p.active,
             s.active
         )

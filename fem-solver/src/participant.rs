@@ -159,7 +159,9 @@ impl FemParticipant {
         let masses = self.solver.nodal_masses();
         let added = self.solver.added_masses();
         let mut momentum = [0.0; 3];
+        let mut mass = 0.0;
         for (n, v) in self.solver.velocities().iter().enumerate() {
+            mass += masses[n] + added[n];
             for k in 0..3 {
                 momentum[k] += (masses[n] + added[n]) * v[k];
             }
@@ -170,6 +172,7 @@ impl FemParticipant {
             hourglass: s.hourglass,
             removed: s.eroded,
             momentum,
+            mass,
             active: (self.solver.element_count() - self.solver.eroded_count()) as u64,
         }
     }

@@ -478,6 +478,7 @@ impl Participant for SphParticipant {
                 hourglass: 0.0,
                 removed: e.removed,
                 momentum: e.momentum,
+                mass: e.mass,
                 active: e.active as u64,
             },
         })

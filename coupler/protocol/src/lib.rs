@@ -30,7 +30,7 @@ use std::time::Duration;
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this protocol; a partner of another version is refused at the handshake.
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// Bytes of free text in a header (error messages, partner names).
 pub const TEXT_LEN: usize = 512;
@@ -101,6 +101,10 @@ pub struct Summary {
     /// Energy that left the model (deactivated particles, eroded elements).
     pub removed: f64,
     pub momentum: [f64; 3],
+    /// Mass the participant accounts for (kg): its material, whether still active or
+    /// removed, plus the mass it carries for the other side (a structure's added slave
+    /// mass); the two sides' sum is the model's mass.
+    pub mass: f64,
     /// Active particles or elements.
     pub active: u64,
 }
