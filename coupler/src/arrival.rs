@@ -10,6 +10,9 @@
 //! that outruns c_L, so the arrival at a few plate thicknesses comes earlier than
 //! r / c_L; the speed between the nearest and the farthest gauge,
 //! `fe_ring_wave_speed_m_s` (reference c_L), is what the ring itself carries.
+//!
+//! A gauge whose peak stays below 1e-3 of the largest gauge's has not seen the wave
+//! (round-off ahead of the front) and reports no arrival.
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -18,9 +21,16 @@ use hvi_case::{DebrisCloudSettings, LoadedCase, Shape};
 use crate::partner::CouplerError;
 use crate::pulse::read_gauge;
 
+/// Peak below which a gauge counts as silent, relative to the loudest gauge.
+const NOISE: f64 = 1e-3;
+
+fn peak(series: &[(f64, f64)]) -> f64 {
+    series.iter().map(|(_, v)| v.abs()).fold(0.0, f64::max)
+}
+
 /// First time (s) at which `series` exceeds `threshold` of its peak |value|.
 fn arrival(series: &[(f64, f64)], threshold: f64) -> Option<f64> {
-    let peak = series.iter().map(|(_, v)| v.abs()).fold(0.0, f64::max);
+    let peak = peak(series);
     (peak > 0.0)
         .then(|| {
             series
@@ -67,7 +77,7 @@ pub fn measure(
     let impact = centre(&c.parts[projectile].shape);
     let k = m.axis.index();
     let path = out.join("fem").join("gauges.csv");
-    let mut arrivals = Vec::new();
+    let mut seen = Vec::new();
     for name in &m.fe_gauges {
         let point = c
             .fem
@@ -82,13 +92,21 @@ pub fn measure(
             .sum::<f64>()
             .sqrt();
         let series = read_gauge(&path, &format!("{name}.von_mises_pa"))?;
-        let Some(t) = arrival(&series, m.arrival_threshold) else {
+        seen.push((name, r, series));
+    }
+    let loudest = seen.iter().map(|(_, _, s)| peak(s)).fold(0.0, f64::max);
+    let mut arrivals = Vec::new();
+    for (name, r, series) in &seen {
+        if peak(series) < NOISE * loudest {
+            continue;
+        }
+        let Some(t) = arrival(series, m.arrival_threshold) else {
             continue;
         };
         let key = format!("fe_gauge_{name}_arrival_us");
         metrics.insert(key.clone(), (t - contact) * 1e6);
         reference.insert(key, r / c_l * 1e6);
-        arrivals.push((r, t));
+        arrivals.push((*r, t));
     }
     arrivals.sort_by(|a, b| a.0.total_cmp(&b.0));
     if let (Some(&(r0, t0)), Some(&(r1, t1))) = (arrivals.first(), arrivals.last())

@@ -71,6 +71,25 @@ enum Command {
         #[arg(long = "timeout-s", default_value_t = 3600.0)]
         timeout_s: f64,
     },
+    /// Run time against error: run a case at several resolution presets (each as its
+    /// own `coupler run` into OUT/<resolution>/) and write OUT/bench.md and
+    /// OUT/bench.json (particles, elements, steps, wall time, each metric's error).
+    Bench {
+        /// Case file (TOML).
+        case: std::path::PathBuf,
+        /// Resolution presets, comma-separated, in the order to run them.
+        #[arg(long, value_delimiter = ',', default_value = "coarse,medium,fine")]
+        resolutions: Vec<String>,
+        /// Output folder.
+        #[arg(long, default_value = "runs/bench")]
+        out: std::path::PathBuf,
+        /// Worker threads of each run [default: all cores].
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Override a case value in every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Validate a case and print its scene (parts, particles, estimated steps and memory) without running it.
     Check {
         /// Case file (TOML).
@@ -413,6 +432,75 @@ fn stress(
     Ok(())
 }
 
+fn bench(
+    case: &std::path::Path,
+    resolutions: &[String],
+    out: &std::path::Path,
+    threads: Option<usize>,
+    set: &[String],
+) -> Result<(), CliError> {
+    use hvi_coupler::bench;
+    let loaded = hvi_case::load_with(
+        case,
+        None,
+        set,
+        &LoadOptions {
+            allow_unsafe: false,
+        },
+    )?;
+    for r in resolutions {
+        if !loaded.case.resolutions.contains_key(r) {
+            return Err(CliError::Usage(format!(
+                "{}: no resolution preset `{r}`; presets: {}",
+                case.display(),
+                loaded
+                    .case
+                    .resolutions
+                    .keys()
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+    }
+    let spec = bench::BenchSpec {
+        exe: std::env::current_exe()
+            .map_err(|e| CliError::Failed(format!("cannot find the coupler executable: {e}")))?,
+        case: case.to_owned(),
+        resolutions: resolutions.to_vec(),
+        out: out.to_owned(),
+        threads: threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        set: set.to_vec(),
+    };
+    let mut rows = Vec::new();
+    for r in &spec.resolutions {
+        eprintln!("{}: running `{r}` ...", loaded.case.name);
+        let row = bench::run_resolution(&spec, r).map_err(|e| CliError::Failed(e.to_string()))?;
+        eprintln!("{}: `{r}` took {:.1} s", loaded.case.name, row.wall_s);
+        rows.push(row);
+    }
+    let machine = bench::machine();
+    let table = bench::table(&loaded.case.name, &machine, &rows);
+    let write = |name: &str, text: String| {
+        let path = out.join(name);
+        std::fs::write(&path, text)
+            .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))
+    };
+    write("bench.md", table.clone())?;
+    write(
+        "bench.json",
+        serde_json::to_string_pretty(&serde_json::json!({
+            "case": loaded.case.name,
+            "machine": machine,
+            "rows": rows,
+        }))
+        .map_err(|e| CliError::Failed(e.to_string()))?,
+    )?;
+    println!("{table}");
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
@@ -429,6 +517,13 @@ fn main() -> ExitCode {
             only,
             timeout_s,
         } => stress(out, *quick, cases, only.as_deref(), *timeout_s),
+        Command::Bench {
+            case,
+            resolutions,
+            out,
+            threads,
+            set,
+        } => bench(case, resolutions, out, *threads, set),
         Command::Check {
             case,
             resolution,
