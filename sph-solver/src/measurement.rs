@@ -12,6 +12,7 @@ use crate::metrics::debris::{
 };
 use crate::metrics::shock::ShockTracker;
 use crate::metrics::wave::WaveTracker;
+use crate::metrics::whipple::WhippleTracker;
 use crate::output::MetricsReport;
 use crate::{ParticleView, Solver, SphError};
 
@@ -107,6 +108,7 @@ pub(crate) enum Measurement {
     },
     Shock(ShockTracker),
     Wave(WaveTracker),
+    Whipple(Box<WhippleTracker>),
 }
 
 fn setup_error(case: &LoadedCase, message: impl Into<String>) -> SphError {
@@ -153,6 +155,35 @@ impl Measurement {
                 };
                 (measurement, contact)
             }
+            MetricsSettings::Whipple(m) => {
+                let pi = part(case, &m.projectile)?;
+                let (bi, wi) = (part(case, &m.bumper)?, part(case, &m.rear_wall)?);
+                let speed = c.parts[pi].velocity[m.axis.index()].abs();
+                let centre = shape_centre(&c.parts[pi].shape);
+                let others: Vec<usize> = (0..3).filter(|&k| k != m.axis.index()).collect();
+                let plate = |i: usize| {
+                    let [front_face, rear_face] = axial_extent(&c.parts[i].shape, m.axis);
+                    PlateGeometry {
+                        axis: m.axis,
+                        front_face,
+                        rear_face,
+                        areal_density: case.material_of(i).density * (rear_face - front_face),
+                        impact_speed: speed,
+                        center: [centre[others[0]], centre[others[1]]],
+                        spacing: case.part_spacing(i),
+                    }
+                };
+                let tracker = WhippleTracker::new(
+                    m.clone(),
+                    plate(bi),
+                    plate(wi),
+                    pi as u16,
+                    bi as u16,
+                    symmetry_fraction(case, m.axis, centre),
+                );
+                let contact = contact_time(solver, case, pi, bi, m.axis);
+                (Measurement::Whipple(Box::new(tracker)), contact)
+            }
             MetricsSettings::Shock(m) => {
                 let (fi, ti) = (part(case, &m.flyer)?, part(case, &m.target)?);
                 let extent = axial_extent(&c.parts[ti].shape, m.axis);
@@ -198,9 +229,11 @@ impl Measurement {
     }
 
     /// Debris: the cloud at a ParaView frame before the measurement time, kept for the
-    /// dz/dt cross-check of the front speed.
+    /// dz/dt cross-check of the front speed. Whipple: the holes and clouds of the frame.
     pub(crate) fn at_frame(&mut self, view: &ParticleView) {
-        if let Measurement::Debris {
+        if let Measurement::Whipple(t) = self {
+            t.record(view);
+        } else if let Measurement::Debris {
             settings,
             geometry,
             fraction,
@@ -213,8 +246,11 @@ impl Measurement {
     }
 
     /// Debris: the cloud, crater and their sensitivity at the measurement time.
+    /// Whipple: its last frame.
     pub(crate) fn at_measure_time(&mut self, view: &ParticleView) {
-        if let Measurement::Debris {
+        if let Measurement::Whipple(t) = self {
+            t.record(view);
+        } else if let Measurement::Debris {
             settings,
             geometry,
             fraction,
@@ -262,6 +298,23 @@ impl Measurement {
                 }
                 Err(e) => report.unavailable.push(format!("wave: {e}")),
             },
+            Measurement::Whipple(tracker) => {
+                metrics.extend(tracker.to_map());
+                if let Some(p) = tracker.primary() {
+                    report.add_diagnostic(
+                        "primary_cloud_mass_g",
+                        p.mass_kg / tracker.symmetry_fraction() * 1e3,
+                    );
+                }
+                for s in tracker.holes() {
+                    if let Some(d) = s.rear_wall.diameter_mm {
+                        report.add_diagnostic(
+                            format!("rear_wall_hole_diameter_mm_at_{:.1}_us", s.time_s * 1e6),
+                            d,
+                        );
+                    }
+                }
+            }
         }
         metrics
     }

@@ -24,9 +24,9 @@
 //! closed by `finalise`. `history.csv` holds the balances that [`Summary`] reports, so
 //! prescribed particles' mass, momentum and kinetic energy are not in it.
 //!
-//! A case whose `[metrics]` are a `debris_cloud` is measured here as in `sph-solver
-//! run` (the debris and the crater are SPH material): at the first step that reaches
-//! the measurement time, and at the frames before it for the front-speed cross-check.
+//! A case whose `[metrics]` are a `debris_cloud` or a `whipple` is measured here as in
+//! `sph-solver run` (the debris, craters and holes are SPH material): at the first step
+//! that reaches the measurement time, and at the frames before it.
 //! `finalise` writes them to `metrics.json` in the output folder, where the coupler
 //! reads them.
 
@@ -94,12 +94,12 @@ pub struct SphParticipant {
     time: TimeSettings,
     schedule: Schedule,
     checkpoint: Option<Checkpoint>,
-    debris: Option<DebrisMeasurement>,
+    measurement: Option<CaseMeasurement>,
 }
 
-/// The debris-cloud measurement of a coupled run.
+/// The measurement of a coupled run (debris cloud or Whipple shield).
 #[derive(Debug)]
-struct DebrisMeasurement {
+struct CaseMeasurement {
     measurement: Measurement,
     /// First contact (s).
     contact: f64,
@@ -180,11 +180,11 @@ impl SphParticipant {
         let candidates: Vec<u32> = (0..p.len() as u32)
             .filter(|&id| selected[id as usize])
             .collect();
-        let debris = match &case.case.metrics {
-            MetricsSettings::DebrisCloud(_) => {
+        let measurement = match &case.case.metrics {
+            MetricsSettings::DebrisCloud(_) | MetricsSettings::Whipple(_) => {
                 let (measurement, contact) = Measurement::new(case, &solver)?;
                 let c = &case.case;
-                Some(DebrisMeasurement {
+                Some(CaseMeasurement {
                     measurement,
                     contact,
                     at: (contact + c.time.measure).min(c.time.end),
@@ -213,7 +213,7 @@ impl SphParticipant {
                 next_history: 0.0,
             },
             checkpoint: None,
-            debris,
+            measurement,
             solver,
         };
         participant.refresh_index();
@@ -314,7 +314,7 @@ impl SphParticipant {
         if t >= self.schedule.next_frame - eps {
             let snap = self.solver.snapshot();
             o.series.write_frame(&snap.view())?;
-            if let Some(d) = self.debris.as_mut()
+            if let Some(d) = self.measurement.as_mut()
                 && t > d.contact + eps
                 && t < d.at - eps
             {
@@ -454,7 +454,7 @@ impl Participant for SphParticipant {
         let info = self.solver.advance(dt).map_err(|e| self.stopped(e))?;
         self.prepared = false;
         let now = self.solver.time();
-        if let Some(d) = self.debris.as_mut()
+        if let Some(d) = self.measurement.as_mut()
             && d.taken.is_none()
             && now >= d.at - 1e-9 * self.time.end
         {
@@ -532,7 +532,7 @@ impl Participant for SphParticipant {
         if let Some(g) = o.gauges {
             g.finish().map_err(output_error)?;
         }
-        if let (Some(d), Some(dir)) = (&self.debris, &self.out) {
+        if let (Some(d), Some(dir)) = (&self.measurement, &self.out) {
             let mut report = MetricsReport::new(d.case.clone(), d.resolution.clone());
             report.t_end_s = self.solver.time();
             report.steps = self.solver.step_count();

@@ -471,6 +471,7 @@ fn refine_case(
     let table = Value::Table(table);
     match kind.as_str()? {
         "debris_cloud" => from_tree::<DebrisCloudSettings>(table).err(),
+        "whipple" => from_tree::<WhippleSettings>(table).err(),
         "shock" => from_tree::<ShockSettings>(table).err(),
         "wave_speed" => from_tree::<WaveSpeedSettings>(table).err(),
         "gauge_wave" => from_tree::<GaugeWaveSettings>(table).err(),

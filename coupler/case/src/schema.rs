@@ -267,6 +267,9 @@ pub struct Aabb {
 pub enum MetricsSettings {
     /// Debris-cloud metrics of REFERENCE.md (sphere on plate).
     DebrisCloud(DebrisCloudSettings),
+    /// Whipple shield (sphere on a bumper, debris on a rear wall): the bumper and
+    /// rear-wall holes, the primary and secondary clouds' fast mass fractions.
+    Whipple(WhippleSettings),
     /// Plateau pressure and shock speed in a target part (flyer-plate impact).
     Shock(ShockSettings),
     /// Speed of a low-amplitude pulse along an axis.
@@ -376,6 +379,37 @@ pub struct DebrisCloudSettings {
     /// Fraction of a gauge's peak that marks the wave's arrival.
     #[serde(default = "default_arrival_threshold")]
     pub arrival_threshold: f64,
+}
+
+/// Whipple-shield metrics (REFERENCE.md, case 2). The holes are measured as the
+/// crater of [`DebrisCloudSettings`] in each plate's original slab; the primary cloud
+/// is the SPH material between the bumper's rear face and the rear wall's front face,
+/// taken at the last frame before its front (the `tail_fraction` mass quantile)
+/// reaches the rear wall; the secondary cloud is the material behind the rear wall's
+/// rear face at the end.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WhippleSettings {
+    pub projectile: String,
+    pub bumper: String,
+    pub rear_wall: String,
+    /// Impact axis (the debris moves towards +axis).
+    #[serde(default = "default_axis")]
+    pub axis: Axis,
+    #[serde(default = "default_tail")]
+    pub tail_fraction: f64,
+    #[serde(default = "default_hole_threshold")]
+    pub hole_density_threshold: f64,
+    #[serde(default = "default_slab")]
+    pub slab_half_width: f64,
+    /// The rear-wall hole has stopped growing once its diameter stays within this
+    /// fraction of its final value at every later frame.
+    #[serde(default = "default_hole_growth")]
+    pub hole_growth_tolerance: f64,
+}
+
+fn default_hole_growth() -> f64 {
+    0.02
 }
 
 fn default_arrival_threshold() -> f64 {

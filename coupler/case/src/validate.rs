@@ -118,6 +118,7 @@ pub(crate) fn check_case(case: &Case, options: &LoadOptions, ctx: &Ctx<'_>) -> C
 fn contact_time(case: &Case) -> Option<(f64, KeyPath)> {
     let t = match &case.metrics {
         MetricsSettings::DebrisCloud(m) => m.contact_time,
+        MetricsSettings::Whipple(_) => None,
         MetricsSettings::Shock(m) => m.contact_time,
         MetricsSettings::InterfaceShock(m) => m.contact_time,
         MetricsSettings::WaveSpeed(_)
@@ -398,6 +399,25 @@ fn check_metrics(case: &Case, c: &Checker<'_, '_>) -> Check {
                 &key("arrival_threshold"),
                 || format!("must lie in (0, 1), got {}", m.arrival_threshold),
             )?;
+        }
+        MetricsSettings::Whipple(m) => {
+            part("projectile", &m.projectile)?;
+            part("bumper", &m.bumper)?;
+            part("rear_wall", &m.rear_wall)?;
+            distinct("bumper", &m.bumper, "projectile", &m.projectile)?;
+            distinct("rear_wall", &m.rear_wall, "bumper", &m.bumper)?;
+            for (k, v, closed) in [
+                ("tail_fraction", m.tail_fraction, false),
+                ("hole_density_threshold", m.hole_density_threshold, true),
+                ("hole_growth_tolerance", m.hole_growth_tolerance, false),
+            ] {
+                c.ensure(
+                    v.is_finite() && v >= 0.0 && (v < 1.0 || (closed && v == 1.0)),
+                    &key(k),
+                    || format!("must lie in [0, 1), got {v}"),
+                )?;
+            }
+            c.positive(m.slab_half_width, &key("slab_half_width"), "")?;
         }
         MetricsSettings::Shock(m) => {
             part("flyer", &m.flyer)?;

@@ -76,7 +76,7 @@ pub const MAX_GRID_HALF_BINS: i64 = 2048;
 const MAX_ANNULI: usize = 1 << 22;
 
 /// The plate whose rear face defines the debris and whose slab defines the crater.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlateGeometry {
     /// Impact axis; debris moves towards +axis.
     pub axis: Axis,

@@ -5,6 +5,8 @@
 //!   diameters, mass–velocity distribution, and their sensitivity to the named settings.
 //! - [`shock`]: plateau pressure and shock speed of the symmetric flyer-plate problem.
 //! - [`wave`]: speed and amplitude of a low-amplitude pulse along a bar.
+//! - [`whipple`]: bumper and rear-wall holes, primary and secondary clouds of a Whipple
+//!   shield.
 //!
 //! Every function reads positions along a case [`Axis`] and the two remaining axes in
 //! ascending order (`z` → `(x, y)`, `x` → `(y, z)`, `y` → `(x, z)`); see [`plane_axes`].
@@ -12,6 +14,7 @@
 pub mod debris;
 pub mod shock;
 pub mod wave;
+pub mod whipple;
 
 use std::collections::HashMap;
 
@@ -25,6 +28,7 @@ pub use debris::{
 };
 pub use shock::{ShockMetrics, ShockTracker};
 pub use wave::{WaveMetrics, WaveTracker};
+pub use whipple::WhippleTracker;
 
 /// Why a metric could not be computed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

@@ -21,6 +21,7 @@ use crate::gauges::GaugeRecorder;
 use crate::metrics::debris::{DebrisCloudMetrics, SensitivityTable};
 use crate::metrics::shock::ShockTracker;
 use crate::metrics::wave::WaveTracker;
+use crate::metrics::whipple::WhippleTracker;
 use crate::output::{FileMark, HistoryRow, HistoryWriter, OutputError, ParaviewSeries};
 use crate::solver::SolverState;
 
@@ -65,6 +66,7 @@ enum MeasurementState {
     },
     Shock(ShockTracker),
     Wave(WaveTracker),
+    Whipple(Box<WhippleTracker>),
 }
 
 /// Everything in `checkpoint.bin` after its header.
@@ -161,6 +163,7 @@ impl RunCheckpoint {
             }
             (MeasurementState::Shock(s), Measurement::Shock(t)) => t.clone_from(s),
             (MeasurementState::Wave(s), Measurement::Wave(t)) => t.clone_from(s),
+            (MeasurementState::Whipple(s), Measurement::Whipple(t)) => t.clone_from(s),
             _ => {}
         }
     }
@@ -186,6 +189,7 @@ pub(super) fn save(
         },
         Measurement::Shock(t) => MeasurementState::Shock(t.clone()),
         Measurement::Wave(t) => MeasurementState::Wave(t.clone()),
+        Measurement::Whipple(t) => MeasurementState::Whipple(t.clone()),
     };
     let state = RunCheckpoint {
         solver: solver.save_state(),

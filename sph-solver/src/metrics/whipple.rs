@@ -1,0 +1,290 @@
+//! Whipple-shield metrics (REFERENCE.md, case 2): a sphere perforates a thin bumper,
+//! its debris cloud crosses the gap and strikes a rear wall.
+//!
+//! - Holes: [`crater`] in each plate's original slab, `bumper_hole_*` and
+//!   `rear_wall_hole_*` (diameter where the areal density reaches the threshold of the
+//!   undisturbed plate's, equivalent diameter of the open area, largest extent).
+//! - Primary cloud: the material between the bumper's rear face and the rear wall's
+//!   front face, at the last frame before its front (the `1 − tail_fraction` axial
+//!   mass quantile) reaches the rear wall: `primary_mass_fraction_above_90pct_velocity`
+//!   (share of its mass faster than 0.9 of the impact speed along the axis), and
+//!   `projectile_lead_mm`, the front of the projectile's material minus the front of
+//!   the bumper's (both the same mass quantile; positive: the projectile leads).
+//! - Secondary cloud: the material behind the rear wall's rear face at the last
+//!   frame: `secondary_mass_fraction_above_90pct_velocity`.
+//! - Hole growth: `rear_wall_hole_final_time_us`, the first frame time from which the
+//!   rear-wall hole diameter stays within `hole_growth_tolerance` of its final value.
+//!
+//! All of these are pure functions of particle views; [`WhippleTracker`] gathers them
+//! frame by frame.
+use std::collections::BTreeMap;
+
+use hvi_case::{DebrisCloudSettings, WhippleSettings};
+use serde::{Deserialize, Serialize};
+
+use super::debris::{CraterMetrics, FAST_VELOCITY_FRACTION, PlateGeometry, crater};
+use super::weighted_quantile;
+use crate::ParticleView;
+
+/// The state of one plate's hole at a frame.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct HoleSample {
+    pub time_s: f64,
+    pub bumper: CraterMetrics,
+    pub rear_wall: CraterMetrics,
+}
+
+/// The primary cloud at the frame that measured it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PrimaryCloud {
+    pub time_s: f64,
+    pub mass_kg: f64,
+    pub fast_fraction: Option<f64>,
+    /// Front of the projectile's material minus the bumper's (m).
+    pub projectile_lead_m: Option<f64>,
+}
+
+/// Gathers the Whipple metrics over the frames of a run.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct WhippleTracker {
+    settings: WhippleSettings,
+    bumper: PlateGeometry,
+    rear_wall: PlateGeometry,
+    projectile_part: u16,
+    bumper_part: u16,
+    symmetry_fraction: f64,
+    holes: Vec<HoleSample>,
+    primary: Option<PrimaryCloud>,
+    /// The primary cloud's front has reached the rear wall.
+    arrived: bool,
+    secondary_fast_fraction: Option<f64>,
+}
+
+/// Share of the mass of `(axial velocity, mass)` samples above `limit`.
+fn fast_share(samples: &[(f64, f64)], limit: f64) -> Option<f64> {
+    let total: f64 = samples.iter().map(|s| s.1).sum();
+    (total > 0.0 && limit > 0.0).then(|| {
+        samples
+            .iter()
+            .filter(|s| s.0 > limit)
+            .map(|s| s.1)
+            .sum::<f64>()
+            / total
+    })
+}
+
+impl WhippleTracker {
+    pub fn new(
+        settings: WhippleSettings,
+        bumper: PlateGeometry,
+        rear_wall: PlateGeometry,
+        projectile_part: u16,
+        bumper_part: u16,
+        symmetry_fraction: f64,
+    ) -> Self {
+        Self {
+            settings,
+            bumper,
+            rear_wall,
+            projectile_part,
+            bumper_part,
+            symmetry_fraction,
+            holes: Vec::new(),
+            primary: None,
+            arrived: false,
+            secondary_fast_fraction: None,
+        }
+    }
+
+    fn crater_settings(&self) -> DebrisCloudSettings {
+        DebrisCloudSettings {
+            projectile: self.settings.projectile.clone(),
+            target: self.settings.bumper.clone(),
+            axis: self.settings.axis,
+            tail_fraction: self.settings.tail_fraction,
+            hole_density_threshold: self.settings.hole_density_threshold,
+            slab_half_width: self.settings.slab_half_width,
+            contact_time: None,
+            fe_gauges: Vec::new(),
+            arrival_threshold: 0.1,
+        }
+    }
+
+    /// Takes a frame: both holes, the primary cloud while its front has not reached the
+    /// rear wall, the secondary cloud.
+    pub fn record(&mut self, view: &ParticleView) {
+        let c = self.crater_settings();
+        let f = self.symmetry_fraction;
+        self.holes.push(HoleSample {
+            time_s: view.time,
+            bumper: crater(view, &self.bumper, &c, f),
+            rear_wall: crater(view, &self.rear_wall, &c, f),
+        });
+        let a = self.settings.axis.index();
+        let (gap_start, wall) = (self.bumper.rear_face, self.rear_wall.front_face);
+        let limit = FAST_VELOCITY_FRACTION * self.bumper.impact_speed;
+        let q = 1.0 - self.settings.tail_fraction;
+        let mut primary = Vec::new();
+        let mut by_part: [Vec<(f64, f64)>; 2] = [Vec::new(), Vec::new()];
+        let mut secondary = Vec::new();
+        for i in 0..view.len() {
+            let (z, v, m) = (view.position[i][a], view.velocity[i][a], view.mass[i]);
+            if !(z.is_finite() && v.is_finite() && m.is_finite() && m > 0.0) {
+                continue;
+            }
+            if z <= gap_start {
+                continue;
+            }
+            if view.part[i] == self.projectile_part {
+                by_part[0].push((z, m));
+            } else if view.part[i] == self.bumper_part {
+                by_part[1].push((z, m));
+            }
+            if z < wall {
+                primary.push((v, m));
+            } else if z > self.rear_wall.rear_face {
+                secondary.push((v, m));
+            }
+        }
+        self.secondary_fast_fraction = fast_share(&secondary, limit);
+        if self.arrived || primary.is_empty() {
+            return;
+        }
+        let mut axial: Vec<(f64, f64)> = by_part.iter().flatten().copied().collect();
+        if weighted_quantile(&mut axial, q).is_some_and(|front| front >= wall) {
+            self.arrived = true;
+            return;
+        }
+        let [mut projectile, mut bumper] = by_part;
+        let lead = match (
+            weighted_quantile(&mut projectile, q),
+            weighted_quantile(&mut bumper, q),
+        ) {
+            (Some(p), Some(b)) => Some(p - b),
+            _ => None,
+        };
+        self.primary = Some(PrimaryCloud {
+            time_s: view.time,
+            mass_kg: primary.iter().map(|s| s.1).sum(),
+            fast_fraction: fast_share(&primary, limit),
+            projectile_lead_m: lead,
+        });
+    }
+
+    /// The frames' hole samples.
+    pub fn holes(&self) -> &[HoleSample] {
+        &self.holes
+    }
+
+    pub fn primary(&self) -> Option<&PrimaryCloud> {
+        self.primary.as_ref()
+    }
+
+    /// The model's share of the full plane.
+    pub fn symmetry_fraction(&self) -> f64 {
+        self.symmetry_fraction
+    }
+
+    /// First frame time from which the rear-wall hole diameter stays within the
+    /// tolerance of its last value (s); `None` without a hole at the last frame.
+    pub fn hole_final_time(&self) -> Option<f64> {
+        let last = self.holes.last()?.rear_wall.diameter_mm?;
+        let tol = self.settings.hole_growth_tolerance * last;
+        let mut since = self.holes.last()?.time_s;
+        for s in self.holes.iter().rev() {
+            match s.rear_wall.diameter_mm {
+                Some(d) if (d - last).abs() <= tol => since = s.time_s,
+                _ => break,
+            }
+        }
+        Some(since)
+    }
+
+    /// The metrics by name (defined values only), holes from the last frame.
+    pub fn to_map(&self) -> BTreeMap<String, f64> {
+        let mut map = BTreeMap::new();
+        if let Some(last) = self.holes.last() {
+            last.bumper.insert_into(&mut map, "bumper_hole");
+            last.rear_wall.insert_into(&mut map, "rear_wall_hole");
+        }
+        let mut put = |k: &str, v: Option<f64>| {
+            if let Some(v) = v.filter(|v| v.is_finite()) {
+                map.insert(k.to_owned(), v);
+            }
+        };
+        put(
+            "rear_wall_hole_final_time_us",
+            self.hole_final_time().map(|t| t * 1e6),
+        );
+        if let Some(p) = &self.primary {
+            put(
+                "primary_mass_fraction_above_90pct_velocity",
+                p.fast_fraction,
+            );
+            put("projectile_lead_mm", p.projectile_lead_m.map(|l| l * 1e3));
+            put("primary_cloud_time_us", Some(p.time_s * 1e6));
+        }
+        put(
+            "secondary_mass_fraction_above_90pct_velocity",
+            self.secondary_fast_fraction,
+        );
+        map
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::test_support::Particles;
+    use hvi_case::Axis;
+
+    fn plate(front: f64, rear: f64) -> PlateGeometry {
+        PlateGeometry {
+            axis: Axis::Z,
+            front_face: front,
+            rear_face: rear,
+            areal_density: 2700.0 * (rear - front),
+            impact_speed: 7000.0,
+            center: [0.0, 0.0],
+            spacing: 2e-4,
+        }
+    }
+
+    fn tracker() -> WhippleTracker {
+        let settings = WhippleSettings {
+            projectile: "projectile".into(),
+            bumper: "bumper".into(),
+            rear_wall: "wall".into(),
+            axis: Axis::Z,
+            tail_fraction: 1e-3,
+            hole_density_threshold: 0.5,
+            slab_half_width: 1.0,
+            hole_growth_tolerance: 0.02,
+        };
+        WhippleTracker::new(settings, plate(0.0, 8e-4), plate(60e-3, 60.8e-3), 0, 1, 1.0)
+    }
+
+    #[test]
+    fn the_primary_cloud_is_taken_before_it_reaches_the_wall() {
+        let mut t = tracker();
+        let mut p = Particles::default();
+        // Projectile material ahead at 6.8 km/s, bumper material behind at 3 km/s.
+        p.push(0, [0.0, 0.0, 30e-3], [0.0, 0.0, 6800.0], 1e-6, 2e-4);
+        p.push(1, [0.0, 0.0, 20e-3], [0.0, 0.0, 3000.0], 3e-6, 2e-4);
+        p.time = 4e-6;
+        t.record(&p.view());
+        let primary = *t.primary().expect("a primary cloud");
+        assert_eq!(primary.fast_fraction, Some(0.25));
+        assert!(primary.projectile_lead_m.is_some_and(|l| l > 0.0));
+        // Later the front is past the wall: the primary cloud stays the earlier one.
+        let mut q = Particles::default();
+        q.push(0, [0.0, 0.0, 61e-3], [0.0, 0.0, 6800.0], 1e-6, 2e-4);
+        q.push(1, [0.0, 0.0, 59e-3], [0.0, 0.0, 3000.0], 3e-6, 2e-4);
+        q.time = 8e-6;
+        t.record(&q.view());
+        assert_eq!(t.primary(), Some(&primary));
+        let m = t.to_map();
+        assert_eq!(m["primary_mass_fraction_above_90pct_velocity"], 0.25);
+        assert_eq!(m["secondary_mass_fraction_above_90pct_velocity"], 1.0);
+    }
+}
