@@ -148,6 +148,24 @@ pub fn read<T: DeserializeOwned>(path: &Path) -> Result<(Header, T), CheckpointE
     Ok((header, body))
 }
 
+/// Reads the checkpoint `path` as [`read`] does, but checks its header against
+/// `expected` ([`check`]; its step and time are not compared) before decoding the body,
+/// so that a file of another solver or case is refused as such, not as an undecodable
+/// state.
+pub fn read_checked<T: DeserializeOwned>(
+    path: &Path,
+    expected: &Header,
+) -> Result<(Header, T), CheckpointError> {
+    let bytes = std::fs::read(path).map_err(|e| CheckpointError::io(path, e))?;
+    let (header, body) = split(path, &bytes)?;
+    check(path, &header, expected)?;
+    let body: T = postcard::from_bytes(body).map_err(|e| CheckpointError::Corrupt {
+        path: path.to_owned(),
+        message: format!("state: {e}"),
+    })?;
+    Ok((header, body))
+}
+
 /// Reads only the header of the checkpoint `path` (checking the file as [`read`] does,
 /// except for decoding the body).
 pub fn read_header(path: &Path) -> Result<Header, CheckpointError> {

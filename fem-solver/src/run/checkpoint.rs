@@ -81,8 +81,8 @@ pub(super) fn open(
         };
         return Ok((out, None));
     };
-    let (found, state): (Header, RunCheckpoint) = checkpoint::read(path)?;
-    checkpoint::check(path, &found, &header(loaded, found.step, found.time))?;
+    let (_, state): (Header, RunCheckpoint) =
+        checkpoint::read_checked(path, &header(loaded, 0, 0.0))?;
     let from = path.parent().unwrap_or(Path::new("."));
     let out = match &options.out {
         Some(dir) => Some(Output::resume(dir, from, &state.output)?),

@@ -112,10 +112,8 @@ pub(super) fn open(
         };
         return Ok((outputs, None));
     };
-    let (found, state): (Header, RunCheckpoint) =
-        checkpoint::read(path).map_err(OutputError::from)?;
-    let expected = header(case, found.step, found.time);
-    checkpoint::check(path, &found, &expected).map_err(OutputError::from)?;
+    let (_, state): (Header, RunCheckpoint) =
+        checkpoint::read_checked(path, &header(case, 0, 0.0)).map_err(OutputError::from)?;
     let from = path.parent().unwrap_or(Path::new("."));
     let gauges = match (&state.gauges, gauges.is_empty()) {
         (Some(mark), false) => Some(GaugeRecorder::resume(
