@@ -64,12 +64,17 @@ impl Player {
         }
     }
 
-    fn out_dir(self, out: &Path) -> PathBuf {
+    /// Its output folder's name below the run's.
+    pub fn folder(self) -> &'static str {
         match self {
-            Player::Sph => out.join("sph"),
-            Player::Fem => out.join("fem"),
-            Player::MockWall | Player::MockLoads => out.join("mock"),
+            Player::Sph => "sph",
+            Player::Fem => "fem",
+            Player::MockWall | Player::MockLoads => "mock",
         }
+    }
+
+    fn out_dir(self, out: &Path) -> PathBuf {
+        out.join(self.folder())
     }
 }
 
@@ -124,7 +129,11 @@ pub fn build(
         ),
         Player::MockWall => match &loaded.case.mock {
             Some(MockPartner::RigidWall(m)) => {
-                Box::new(MockWall::new(m, loaded.case.interfaces.len()).map_err(|e| setup(e.0))?)
+                let identity = crate::mock::identity(loaded, Player::MockWall.name());
+                Box::new(
+                    MockWall::new(m, loaded.case.interfaces.len(), identity)
+                        .map_err(|e| setup(e.0))?,
+                )
             }
             _ => return Err(setup("the case has no rigid_wall mock".into())),
         },
@@ -220,6 +229,7 @@ pub fn launch(
                 Ok(Partner::new(
                     player.name(),
                     player.role(),
+                    player.folder(),
                     Box::new(master_end),
                     spec.deadline,
                 ))
@@ -260,6 +270,7 @@ pub fn launch(
                 partners.push(Partner::new(
                     name,
                     player.role(),
+                    player.folder(),
                     Box::new(channel),
                     spec.deadline,
                 ));

@@ -1,13 +1,62 @@
 //! Scripted partners that speak the real protocol, so each solver can be tested alone:
 //! a rigid (or prescribed-motion) wall standing in for the structure, and a pressure
 //! history standing in for the particles.
+//!
+//! Neither writes outputs; `checkpoint(dir)` still writes its state (the wall's position,
+//! impulse and last step; the loads' time and work) to `dir/checkpoint.bin` with the
+//! mock's name as solver, and `restore(dir)` reads it back.
+use std::path::Path;
+
 use hvi_case::coupling::{LoadHistoryMock, RigidWallMock};
 use hvi_case::{LoadedCase, Side};
+use hvi_protocol::checkpoint::{self, FILE_NAME, Header};
 use hvi_protocol::{
     Advanced, InterfaceDescription, Participant, ParticipantError, Record, Report, Role, Summary,
 };
+use serde::Serialize;
+use serde::de::DeserializeOwned;
 
 use crate::geometry::{Vec3, area, cross, norm, sub};
+
+/// The checkpoint header of mock `name` for `loaded`.
+pub fn identity(loaded: &LoadedCase, name: &str) -> Header {
+    Header {
+        case: loaded.case.name.clone(),
+        resolution: loaded.resolution.clone(),
+        fingerprint: checkpoint::fingerprint(&loaded.resolved_text()),
+        solver: name.into(),
+        step: 0,
+        time: 0.0,
+    }
+}
+
+/// Writes a mock's `state` as `dir/checkpoint.bin` after `steps` steps at `time`.
+fn save<T: Serialize>(
+    identity: &Header,
+    dir: &Path,
+    steps: u64,
+    time: f64,
+    state: &T,
+) -> Result<(), ParticipantError> {
+    let fail = |e: String| ParticipantError::new(format!("{}: {e}", identity.solver));
+    std::fs::create_dir_all(dir).map_err(|e| fail(format!("{}: {e}", dir.display())))?;
+    let header = Header {
+        step: steps,
+        time,
+        ..identity.clone()
+    };
+    checkpoint::write(&dir.join(FILE_NAME), &header, state).map_err(|e| fail(e.to_string()))
+}
+
+/// Reads a mock's state from `dir/checkpoint.bin`, checking it is of this case and mock.
+fn load<T: DeserializeOwned>(
+    identity: &Header,
+    dir: &Path,
+) -> Result<(Header, T), ParticipantError> {
+    let fail = |e: String| ParticipantError::new(format!("{}: {e}", identity.solver));
+    let path = dir.join(FILE_NAME);
+    checkpoint::read_checked(&path, identity).map_err(|e| fail(e.to_string()))
+}
 
 /// A rigid wall of `divisions` quads moving with a prescribed velocity. It takes any
 /// force (infinite nodal mass) and reports the impulse it received as its momentum, so
@@ -23,12 +72,20 @@ pub struct MockWall {
     impulse: Vec3,
     /// The previous step (s): a force at tⁿ acts over the kick span ½(dt_prev + dt).
     dt_prev: f64,
-    saved: Option<(Vec<Vec3>, Vec3, f64)>,
+    /// Steps taken and time reached (s), for the checkpoint header.
+    steps: u64,
+    time: f64,
+    identity: Header,
 }
 
 impl MockWall {
-    /// The wall of `m`, offered to each of the case's `interfaces` interfaces.
-    pub fn new(m: &RigidWallMock, interfaces: usize) -> Result<Self, ParticipantError> {
+    /// The wall of `m`, offered to each of the case's `interfaces` interfaces;
+    /// `identity` heads its checkpoints (see [`identity`]).
+    pub fn new(
+        m: &RigidWallMock,
+        interfaces: usize,
+        identity: Header,
+    ) -> Result<Self, ParticipantError> {
         let a = m.axis.index();
         let (b, c) = match a {
             0 => (1, 2),
@@ -84,7 +141,9 @@ impl MockWall {
             groups: interfaces,
             impulse: [0.0; 3],
             dt_prev: 0.0,
-            saved: None,
+            steps: 0,
+            time: 0.0,
+            identity,
         })
     }
 
@@ -149,6 +208,8 @@ impl Participant for MockWall {
                 x[k] += dt * self.velocity[k];
             }
         }
+        self.steps += 1;
+        self.time += dt;
         Ok(Advanced {
             records: self.records(),
             summary: Summary {
@@ -158,19 +219,27 @@ impl Participant for MockWall {
         })
     }
 
-    fn checkpoint(&mut self) -> Result<(), ParticipantError> {
-        self.saved = Some((self.position.clone(), self.impulse, self.dt_prev));
-        Ok(())
+    fn checkpoint(&mut self, dir: &Path) -> Result<(), ParticipantError> {
+        let state = (&self.position, self.impulse, self.dt_prev, self.time);
+        save(&self.identity, dir, self.steps, self.time, &state)
     }
 
-    fn restore(&mut self) -> Result<(), ParticipantError> {
-        let (x, j, dt_prev) = self
-            .saved
-            .clone()
-            .ok_or_else(|| ParticipantError::new("restore without a checkpoint"))?;
-        self.position = x;
-        self.impulse = j;
+    fn restore(&mut self, dir: &Path) -> Result<(), ParticipantError> {
+        let (found, (position, impulse, dt_prev, time)): (Header, (Vec<Vec3>, Vec3, f64, f64)) =
+            load(&self.identity, dir)?;
+        if position.len() != self.position.len() {
+            return Err(ParticipantError::new(format!(
+                "{}: {} wall nodes in the checkpoint, {} in this wall",
+                dir.join(FILE_NAME).display(),
+                position.len(),
+                self.position.len()
+            )));
+        }
+        self.position = position;
+        self.impulse = impulse;
         self.dt_prev = dt_prev;
+        self.time = time;
+        self.steps = found.step;
         Ok(())
     }
 
@@ -191,7 +260,9 @@ pub struct MockLoads {
     time: f64,
     /// Work done on the structure so far (J).
     delivered: f64,
-    saved: Option<(f64, f64)>,
+    /// Steps taken, for the checkpoint header.
+    steps: u64,
+    identity: Header,
 }
 
 impl MockLoads {
@@ -224,7 +295,8 @@ impl MockLoads {
             pressure: m.pressure.clone(),
             time: 0.0,
             delivered: 0.0,
-            saved: None,
+            steps: 0,
+            identity: identity(loaded, "mock-loads"),
         })
     }
 
@@ -309,6 +381,7 @@ impl Participant for MockLoads {
             }
         }
         self.time += dt;
+        self.steps += 1;
         Ok(Advanced {
             records: Vec::new(),
             summary: Summary {
@@ -318,15 +391,20 @@ impl Participant for MockLoads {
         })
     }
 
-    fn checkpoint(&mut self) -> Result<(), ParticipantError> {
-        self.saved = Some((self.time, self.delivered));
-        Ok(())
+    fn checkpoint(&mut self, dir: &Path) -> Result<(), ParticipantError> {
+        save(
+            &self.identity,
+            dir,
+            self.steps,
+            self.time,
+            &(self.time, self.delivered),
+        )
     }
 
-    fn restore(&mut self) -> Result<(), ParticipantError> {
-        (self.time, self.delivered) = self
-            .saved
-            .ok_or_else(|| ParticipantError::new("restore without a checkpoint"))?;
+    fn restore(&mut self, dir: &Path) -> Result<(), ParticipantError> {
+        let (found, state): (Header, (f64, f64)) = load(&self.identity, dir)?;
+        (self.time, self.delivered) = state;
+        self.steps = found.step;
         Ok(())
     }
 
@@ -339,6 +417,70 @@ impl Participant for MockLoads {
 mod tests {
     use super::*;
 
+    fn test_identity(solver: &str) -> Header {
+        Header {
+            case: "mock".into(),
+            resolution: None,
+            fingerprint: 1,
+            solver: solver.into(),
+            step: 0,
+            time: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_wall_checkpoint_round_trips_and_is_refused_by_another_mock() {
+        let dir = std::env::temp_dir().join(format!("hvi-mock-ckpt-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let m = RigidWallMock {
+            axis: hvi_case::Axis::Z,
+            position: 0.0,
+            keep: Side::Above,
+            min: [0.0, 0.0],
+            max: [1.0, 1.0],
+            divisions: [2, 2],
+            velocity: [0.0, 0.0, 1.5],
+        };
+        let mut wall = MockWall::new(&m, 1, test_identity("mock-wall")).unwrap();
+        let push = |n: usize| {
+            (0..9)
+                .map(|id| Record {
+                    id,
+                    force: [0.0, 0.0, 0.1 * (n + 1) as f64],
+                    ..Record::default()
+                })
+                .collect::<Vec<_>>()
+        };
+        for n in 0..3 {
+            wall.advance(1e-3 * (n + 1) as f64, &push(n)).unwrap();
+        }
+        wall.checkpoint(&dir).unwrap();
+        let go_on = |w: &mut MockWall| {
+            (3..6)
+                .map(|n| w.advance(1e-3, &push(n)).unwrap())
+                .collect::<Vec<_>>()
+        };
+        let first = go_on(&mut wall);
+        let mut fresh = MockWall::new(&m, 1, test_identity("mock-wall")).unwrap();
+        fresh.restore(&dir).unwrap();
+        assert_eq!(go_on(&mut fresh), first);
+        let mut loads = MockLoads {
+            points: Vec::new(),
+            area_normals: Vec::new(),
+            pressure: Vec::new(),
+            time: 0.0,
+            delivered: 0.0,
+            steps: 0,
+            identity: test_identity("mock-loads"),
+        };
+        let e = loads.restore(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains("checkpoint.bin") && e.contains("mock-wall"),
+            "{e}"
+        );
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
     #[test]
     fn pressure_history_is_piecewise_linear_and_zero_outside() {
         let m = MockLoads {
@@ -347,7 +489,8 @@ mod tests {
             pressure: vec![[1.0, 0.0], [2.0, 10.0], [3.0, 10.0]],
             time: 0.0,
             delivered: 0.0,
-            saved: None,
+            steps: 0,
+            identity: test_identity("mock-loads"),
         };
         assert_eq!(m.pressure(0.5), 0.0);
         assert_eq!(m.pressure(1.5), 5.0);
@@ -370,6 +513,7 @@ mod tests {
                     velocity: [0.0; 3],
                 },
                 1,
+                test_identity("mock-wall"),
             )
             .unwrap();
             let x = &wall.position;

@@ -2,21 +2,45 @@
 //! of the segment sets that the case's interfaces name, takes external nodal forces and
 //! the slave mass carried by its nodes, and answers each step with its new nodal
 //! kinematics.
-use std::path::PathBuf;
+//!
+//! Outputs (with an output folder): `history.csv`, `gauges.csv`, the `fem.pvd` series
+//! and, at `finalise`, `metrics.json`, opened at the first `prepare` (with the frame of
+//! t = 0) or continued by `restore`. `checkpoint(dir)` writes `dir/checkpoint.bin`
+//! (solver `fem-participant` in the header): the solver state ([`FemCheckpoint`], with
+//! the added mass), the metric recorder, the next frame and history times and where the
+//! outputs stood ([`OutputMark`]); `restore(dir)` reads it back, refusing a file of
+//! another case or solver.
+use std::path::{Path, PathBuf};
 
 use hvi_case::LoadedCase;
 use hvi_case::coupling::{Interface, MockPartner};
+use hvi_protocol::checkpoint::{self, FILE_NAME, Header};
 use hvi_protocol::{
     Advanced, InterfaceDescription, Participant, ParticipantError, Record, Report, Role, Summary,
 };
+use serde::{Deserialize, Serialize};
 
 use crate::metrics::Recorder;
-use crate::output::Output;
+use crate::output::{Output, OutputMark};
 use crate::solver::{FemCheckpoint, FemSolver};
 use crate::{FemError, metrics};
 
 /// Name under which the FE solver joins a coupled run.
 pub const NAME: &str = "fem-solver";
+
+/// The `solver` of this participant's checkpoint headers.
+const CHECKPOINT_SOLVER: &str = "fem-participant";
+
+/// Everything in the participant's `checkpoint.bin` after its header.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Checkpoint {
+    solver: FemCheckpoint,
+    recorder: Option<Recorder>,
+    next_frame: f64,
+    next_history: f64,
+    /// `None` for a participant without outputs.
+    output: Option<OutputMark>,
+}
 
 /// An FE model driven by the coupler.
 #[derive(Debug)]
@@ -30,7 +54,6 @@ pub struct FemParticipant {
     recorder: Option<Recorder>,
     next_frame: f64,
     next_history: f64,
-    checkpoint: Option<FemCheckpoint>,
 }
 
 /// The FE segment sets the case couples to, in `[[interfaces]]` order (a load-history
@@ -99,7 +122,6 @@ impl FemParticipant {
             recorder,
             next_frame: 0.0,
             next_history: 0.0,
-            checkpoint: None,
         })
     }
 
@@ -132,6 +154,31 @@ impl FemParticipant {
 
     fn fail(e: FemError) -> ParticipantError {
         ParticipantError::new(e.to_string())
+    }
+
+    /// Case, resolution and fingerprint of this participant's checkpoints.
+    fn identity(&self, step: u64, time: f64) -> Header {
+        Header {
+            case: self.loaded.case.name.clone(),
+            resolution: self.loaded.resolution.clone(),
+            fingerprint: checkpoint::fingerprint(&self.loaded.resolved_text()),
+            solver: CHECKPOINT_SOLVER.into(),
+            step,
+            time,
+        }
+    }
+
+    /// Creates the outputs afresh (if there is a folder and they are not open yet) with
+    /// the frame of the current state.
+    fn open_outputs(&mut self) -> Result<(), FemError> {
+        let Some(dir) = self.out_dir.as_ref().filter(|_| self.output.is_none()) else {
+            return Ok(());
+        };
+        let mut o = Output::new(dir, &self.solver)?;
+        o.frame(&self.solver)?;
+        self.output = Some(o);
+        self.next_frame = self.loaded.case.time.output_interval;
+        Ok(())
     }
 
     /// Frames, history and gauge rows after a step, at the case's intervals.
@@ -184,13 +231,8 @@ impl Participant for FemParticipant {
         Role::Structure
     }
 
+    /// The interface nodes and faces (the outputs open at the first `prepare`).
     fn initialise(&mut self) -> Result<InterfaceDescription, ParticipantError> {
-        if let Some(dir) = &self.out_dir {
-            let mut o = Output::new(dir, &self.solver).map_err(Self::fail)?;
-            o.frame(&self.solver).map_err(Self::fail)?;
-            self.output = Some(o);
-            self.next_frame = self.loaded.case.time.output_interval;
-        }
         let mut faces = Vec::new();
         let mut face_groups = Vec::new();
         for (_, name) in coupled_segment_sets(&self.loaded) {
@@ -221,7 +263,10 @@ impl Participant for FemParticipant {
         Ok(())
     }
 
+    /// The stable step and the interface nodes; the first opens the outputs, unless a
+    /// `restore` continued them.
     fn prepare(&mut self) -> Result<Report, ParticipantError> {
+        self.open_outputs().map_err(Self::fail)?;
         Ok(Report {
             dt: self.solver.stable_dt(),
             records: self.nodes.iter().map(|&n| self.node_record(n)).collect(),
@@ -254,17 +299,59 @@ impl Participant for FemParticipant {
         })
     }
 
-    fn checkpoint(&mut self) -> Result<(), ParticipantError> {
-        self.checkpoint = Some(self.solver.checkpoint());
-        Ok(())
+    /// Writes `dir/checkpoint.bin` (see the module documentation); with outputs, `dir`
+    /// must be their folder (the marks are lengths of the files there).
+    fn checkpoint(&mut self, dir: &Path) -> Result<(), ParticipantError> {
+        let step = self.solver.steps();
+        let fail = |e: String| ParticipantError::new(format!("{NAME}, step {step}: {e}"));
+        self.open_outputs().map_err(|e| fail(e.to_string()))?;
+        std::fs::create_dir_all(dir).map_err(|e| fail(format!("{}: {e}", dir.display())))?;
+        let output = match self.output.as_mut() {
+            Some(o) => {
+                if !same_folder(o.dir(), dir) {
+                    return Err(fail(format!(
+                        "checkpoint folder {} is not the output folder {}",
+                        dir.display(),
+                        o.dir().display()
+                    )));
+                }
+                Some(o.mark().map_err(|e| fail(e.to_string()))?)
+            }
+            None => None,
+        };
+        let body = Checkpoint {
+            solver: self.solver.checkpoint(),
+            recorder: self.recorder.clone(),
+            next_frame: self.next_frame,
+            next_history: self.next_history,
+            output,
+        };
+        let header = self.identity(step, self.solver.time());
+        checkpoint::write(&dir.join(FILE_NAME), &header, &body).map_err(|e| fail(e.to_string()))
     }
 
-    fn restore(&mut self) -> Result<(), ParticipantError> {
-        let c = self
-            .checkpoint
-            .as_ref()
-            .ok_or_else(|| ParticipantError::new("restore without a checkpoint"))?;
-        self.solver.restore(c);
+    /// Reads `dir/checkpoint.bin`, returns to its state and continues the outputs from
+    /// its marks (in `dir` when it is the output folder, copied from `dir` otherwise).
+    fn restore(&mut self, dir: &Path) -> Result<(), ParticipantError> {
+        let path = dir.join(FILE_NAME);
+        let fail = |e: String| ParticipantError::new(format!("{NAME}: {e}"));
+        let (_, c): (Header, Checkpoint) = checkpoint::read_checked(&path, &self.identity(0, 0.0))
+            .map_err(|e| fail(e.to_string()))?;
+        if let Some(out) = self.out_dir.clone() {
+            let mark = c.output.as_ref().ok_or_else(|| {
+                fail(format!(
+                    "{}: the checkpoint has no output marks (written without outputs)",
+                    path.display()
+                ))
+            })?;
+            // Flush and close what is open before its files are cut back.
+            drop(self.output.take());
+            self.output = Some(Output::resume(&out, dir, mark).map_err(|e| fail(e.to_string()))?);
+        }
+        self.solver.restore(&c.solver);
+        self.recorder = c.recorder;
+        self.next_frame = c.next_frame;
+        self.next_history = c.next_history;
         Ok(())
     }
 
@@ -281,6 +368,14 @@ impl Participant for FemParticipant {
             o.metrics(&json).map_err(Self::fail)?;
         }
         Ok(())
+    }
+}
+
+/// Whether `a` and `b` are the same existing folder.
+fn same_folder(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
     }
 }
 

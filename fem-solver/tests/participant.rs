@@ -93,14 +93,29 @@ fn external_forces_give_exactly_their_impulse_and_added_mass_slows_the_nodes() {
 
 #[test]
 fn restore_returns_to_the_checkpoint_bitwise() {
+    let dir = std::env::temp_dir().join(format!("fem-participant-ckpt-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
     let mut p = participant();
     p.initialise().unwrap();
     steps(&mut p, 0, 5);
-    p.checkpoint().unwrap();
+    p.checkpoint(&dir).unwrap();
+    assert!(dir.join("checkpoint.bin").is_file());
     let first = steps(&mut p, 5, 6);
-    p.restore().unwrap();
+    p.restore(&dir).unwrap();
     let again = steps(&mut p, 5, 6);
     assert_eq!(first, again);
+    // A fresh model of the case continues the same from the file.
+    let mut q = participant();
+    q.initialise().unwrap();
+    q.restore(&dir).unwrap();
+    assert_eq!(first, steps(&mut q, 5, 6));
+    // A checkpoint of another preset is refused, naming the file.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../cases/interface-pulse.toml");
+    let medium = hvi_case::load(std::path::Path::new(path), Some("medium"), &[]).unwrap();
+    let mut r = FemParticipant::new(&medium, 1, None).unwrap();
+    let e = r.restore(&dir).unwrap_err().to_string();
+    assert!(e.contains("checkpoint.bin") && e.contains("medium"), "{e}");
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]

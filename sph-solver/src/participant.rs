@@ -19,31 +19,43 @@
 //! velocity it was given when an `Advance` leaves it out.
 //!
 //! Outputs (with `out`): the ParaView series `particles.pvd`, `history.csv` and, when the
-//! case has `[[sph.gauges]]`, `gauges.csv`, in the formats of `sph-solver run`, written
-//! during `advance` at the case's output and history intervals (gauges every step) and
-//! closed by `finalise`. `history.csv` holds the balances that [`Summary`] reports, so
-//! prescribed particles' mass, momentum and kinetic energy are not in it.
+//! case has `[[sph.gauges]]`, `gauges.csv`, in the formats of `sph-solver run`, opened
+//! at the first `prepare` (or continued by `restore`), written during `advance` at the
+//! case's output and history intervals (gauges every step) and closed by `finalise`.
+//! `history.csv` holds the balances that [`Summary`] reports, so prescribed particles'
+//! mass, momentum and kinetic energy are not in it.
+//!
+//! `checkpoint(dir)` writes `dir/checkpoint.bin` (solver `sph-participant` in the
+//! header): the solver state ([`SolverState`], with the guards' references), the slaves,
+//! the candidates' last positions, the output schedule, and the marks of `history.csv`
+//! and `gauges.csv` and the frame list. `restore(dir)` reads it back (refusing a file of
+//! another case or solver), and continues the outputs from those marks.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use hvi_case::coupling::{Interface, SphGauge};
 use hvi_case::{Aabb, LoadedCase, TimeSettings};
+use hvi_protocol::checkpoint::{self, FILE_NAME, Header};
 use hvi_protocol::{
     Advanced, InterfaceDescription, Participant, ParticipantError, Record, Report, Role, Summary,
 };
+use serde::{Deserialize, Serialize};
 
 use crate::gauges::GaugeRecorder;
-use crate::output::{HistoryRow, HistoryWriter, OutputError, ParaviewSeries};
+use crate::output::{FileMark, HistoryRow, HistoryWriter, OutputError, ParaviewSeries};
 use crate::{Solver, SolverState, SphError};
 
 /// Name under which the SPH solver joins a coupled run.
 pub const NAME: &str = "sph-solver";
 
+/// The `solver` of this participant's checkpoint headers.
+const CHECKPOINT_SOLVER: &str = "sph-participant";
+
 /// Marks a particle id without an array index (removed by reordering).
 const GONE: u32 = u32::MAX;
 
 /// When the next outputs are due (s).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 struct Schedule {
     next_frame: f64,
     last_frame: f64,
@@ -57,13 +69,24 @@ struct Outputs {
     gauges: Option<GaugeRecorder>,
 }
 
-/// What `restore` returns to.
-#[derive(Debug)]
+/// Where the outputs stood at a checkpoint.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct OutputMarks {
+    history: FileMark,
+    gauges: Option<FileMark>,
+    frames: Vec<(f64, String)>,
+}
+
+/// Everything in the participant's `checkpoint.bin` after its header.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Checkpoint {
     state: SolverState,
     schedule: Schedule,
     slave: Vec<bool>,
+    last_position: Vec<[f64; 3]>,
     coupled: bool,
+    /// `None` for a participant without outputs.
+    outputs: Option<OutputMarks>,
 }
 
 /// An SPH model driven by the coupler.
@@ -86,11 +109,21 @@ pub struct SphParticipant {
     gauges: Vec<SphGauge>,
     time: TimeSettings,
     schedule: Schedule,
-    checkpoint: Option<Checkpoint>,
+    /// Case, resolution and fingerprint of the checkpoints this participant writes and
+    /// reads.
+    identity: Header,
 }
 
 fn inside(b: &Aabb, x: &[f64; 3]) -> bool {
     (0..3).all(|k| x[k] >= b.min[k] && x[k] <= b.max[k])
+}
+
+/// Whether `a` and `b` are the same existing folder.
+fn same_folder(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
 }
 
 fn output_error(e: OutputError) -> ParticipantError {
@@ -173,7 +206,14 @@ impl SphParticipant {
                 last_frame: f64::NEG_INFINITY,
                 next_history: 0.0,
             },
-            checkpoint: None,
+            identity: Header {
+                case: case.case.name.clone(),
+                resolution: case.resolution.clone(),
+                fingerprint: checkpoint::fingerprint(&case.resolved_text()),
+                solver: CHECKPOINT_SOLVER.into(),
+                step: 0,
+                time: 0.0,
+            },
             solver,
         };
         participant.refresh_index();
@@ -262,6 +302,68 @@ impl SphParticipant {
         ParticipantError::new(format!("{NAME}: {e}"))
     }
 
+    /// Creates the outputs afresh in `out` (if any, and not open yet).
+    fn open_outputs(&mut self) -> Result<(), OutputError> {
+        let Some(dir) = self.out.as_ref().filter(|_| self.outputs.is_none()) else {
+            return Ok(());
+        };
+        let _ = std::fs::remove_file(dir.join("gauges.csv"));
+        let series = ParaviewSeries::create(dir)?;
+        let history = HistoryWriter::create(dir.join("history.csv"), 64)?;
+        let gauges = GaugeRecorder::create(dir.join("gauges.csv"), &self.gauges)?;
+        self.outputs = Some(Outputs {
+            series,
+            history,
+            gauges,
+        });
+        Ok(())
+    }
+
+    /// Continues the outputs in `out` from `marks`, taken of the files in `from`; the
+    /// writers open so far are closed first (flushed, then cut back).
+    fn resume_outputs(&mut self, from: &Path, marks: Option<&OutputMarks>) -> Result<(), String> {
+        let Some(dir) = self.out.clone() else {
+            return Ok(());
+        };
+        drop(self.outputs.take());
+        let marks = marks.ok_or_else(|| {
+            format!(
+                "{}: the checkpoint has no output marks (written without outputs)",
+                from.join(FILE_NAME).display()
+            )
+        })?;
+        let text = |e: OutputError| e.to_string();
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let gauges = match (&marks.gauges, self.gauges.is_empty()) {
+            (Some(mark), false) => Some(
+                GaugeRecorder::resume(
+                    dir.join("gauges.csv"),
+                    &from.join("gauges.csv"),
+                    &self.gauges,
+                    mark,
+                )
+                .map_err(text)?,
+            ),
+            _ => None,
+        };
+        let history = HistoryWriter::resume(
+            dir.join("history.csv"),
+            &from.join("history.csv"),
+            &marks.history,
+            0,
+            64,
+        )
+        .map_err(text)?;
+        let series =
+            ParaviewSeries::resume(&dir, "particles", from, marks.frames.clone()).map_err(text)?;
+        self.outputs = Some(Outputs {
+            series,
+            history,
+            gauges,
+        });
+        Ok(())
+    }
+
     /// Gauge row and, when due, a frame of the prepared state at tⁿ.
     fn write_before_step(&mut self) -> Result<(), OutputError> {
         let (t, eps) = (self.solver.time(), self.eps());
@@ -291,21 +393,8 @@ impl Participant for SphParticipant {
         Role::Particles
     }
 
-    /// Opens the outputs (with `out`) and offers the candidates.
+    /// Offers the candidates (the outputs open at the first `prepare`).
     fn initialise(&mut self) -> Result<InterfaceDescription, ParticipantError> {
-        if let Some(dir) = &self.out {
-            let _ = std::fs::remove_file(dir.join("gauges.csv"));
-            let series = ParaviewSeries::create(dir).map_err(output_error)?;
-            let history =
-                HistoryWriter::create(dir.join("history.csv"), 64).map_err(output_error)?;
-            let gauges = GaugeRecorder::create(dir.join("gauges.csv"), &self.gauges)
-                .map_err(output_error)?;
-            self.outputs = Some(Outputs {
-                series,
-                history,
-                gauges,
-            });
-        }
         Ok(InterfaceDescription {
             records: (0..self.candidates.len()).map(|c| self.record(c)).collect(),
             ..InterfaceDescription::default()
@@ -338,8 +427,10 @@ impl Participant for SphParticipant {
     }
 
     /// Neighbour search, stress update and SPH forces at tⁿ; the stable step and every
-    /// candidate's record (see the module table).
+    /// candidate's record (see the module table). The first opens the outputs, unless a
+    /// `restore` continued them.
     fn prepare(&mut self) -> Result<Report, ParticipantError> {
+        self.open_outputs().map_err(output_error)?;
         self.solver.prepare();
         self.refresh_index();
         self.prepared = true;
@@ -427,34 +518,80 @@ impl Participant for SphParticipant {
         })
     }
 
-    /// Keeps the full state in memory; only between steps (after `advance`, before the
-    /// next `prepare`).
-    fn checkpoint(&mut self) -> Result<(), ParticipantError> {
+    /// Writes `dir/checkpoint.bin` (see the module documentation); only between steps
+    /// (after `advance`, before the next `prepare`). With outputs, `dir` must be their
+    /// folder: the marks are lengths of the files there.
+    fn checkpoint(&mut self, dir: &Path) -> Result<(), ParticipantError> {
+        let step = self.solver.step_count();
         if self.prepared {
             return Err(ParticipantError::new(format!(
-                "{NAME}, step {}: checkpoint between prepare and advance; take it between steps",
-                self.solver.step_count()
+                "{NAME}, step {step}: checkpoint between prepare and advance; take it between steps"
             )));
         }
-        self.checkpoint = Some(Checkpoint {
+        let fail = |e: String| ParticipantError::new(format!("{NAME}, step {step}: {e}"));
+        self.open_outputs().map_err(|e| fail(e.to_string()))?;
+        std::fs::create_dir_all(dir).map_err(|e| fail(format!("{}: {e}", dir.display())))?;
+        let outputs = match (self.outputs.as_mut(), &self.out) {
+            (Some(o), Some(out)) => {
+                if !same_folder(out, dir) {
+                    return Err(fail(format!(
+                        "checkpoint folder {} is not the output folder {}",
+                        dir.display(),
+                        out.display()
+                    )));
+                }
+                Some(OutputMarks {
+                    history: o.history.mark().map_err(|e| fail(e.to_string()))?,
+                    gauges: o
+                        .gauges
+                        .as_mut()
+                        .map(GaugeRecorder::mark)
+                        .transpose()
+                        .map_err(|e| fail(e.to_string()))?,
+                    frames: o.series.frame_list().to_vec(),
+                })
+            }
+            _ => None,
+        };
+        let body = Checkpoint {
             state: self.solver.save_state(),
             schedule: self.schedule,
             slave: self.slave.clone(),
+            last_position: self.last_position.clone(),
             coupled: self.coupled,
-        });
-        Ok(())
+            outputs,
+        };
+        let header = Header {
+            step,
+            time: self.solver.time(),
+            ..self.identity.clone()
+        };
+        checkpoint::write(&dir.join(FILE_NAME), &header, &body).map_err(|e| fail(e.to_string()))
     }
 
-    /// Returns to the last checkpoint (which stays, for another restore); the next call
-    /// must be `prepare`. Output files keep what was written since the checkpoint; the
-    /// output schedule goes back with the state.
-    fn restore(&mut self) -> Result<(), ParticipantError> {
-        let c = self.checkpoint.as_ref().ok_or_else(|| {
-            ParticipantError::new(format!("{NAME}: restore without a checkpoint"))
-        })?;
+    /// Reads `dir/checkpoint.bin` and returns to its state; the next call must be
+    /// `prepare`. The outputs go on from the checkpoint's marks (in `dir` when it is the
+    /// output folder, copied from `dir` otherwise); the output schedule goes back with
+    /// the state.
+    fn restore(&mut self, dir: &Path) -> Result<(), ParticipantError> {
+        let path = dir.join(FILE_NAME);
+        let fail = |e: String| ParticipantError::new(format!("{NAME}: {e}"));
+        let (_, c): (Header, Checkpoint) =
+            checkpoint::read_checked(&path, &self.identity).map_err(|e| fail(e.to_string()))?;
+        if c.slave.len() != self.candidates.len() || c.last_position.len() != self.candidates.len()
+        {
+            return Err(fail(format!(
+                "{}: {} interface candidates in the checkpoint, {} in this model",
+                path.display(),
+                c.slave.len(),
+                self.candidates.len()
+            )));
+        }
+        self.resume_outputs(dir, c.outputs.as_ref()).map_err(fail)?;
         self.solver.restore_state(&c.state);
         self.schedule = c.schedule;
-        self.slave.clone_from(&c.slave);
+        self.slave = c.slave;
+        self.last_position = c.last_position;
         self.coupled = c.coupled;
         self.prepared = false;
         self.refresh_index();

@@ -254,6 +254,7 @@ fn external_forces_change_momentum_by_their_impulse() {
 #[test]
 fn restore_then_advance_repeats_bitwise() {
     let c = case("checkpoint", TIED_AND_PENALTY);
+    let dir = temp_dir("checkpoint-state");
     let mut p = SphParticipant::new(&c, 2, None).expect("participant");
     let couple = bottom_layer(&mut p);
     p.couple(&couple).expect("couple");
@@ -261,15 +262,33 @@ fn restore_then_advance_repeats_bitwise() {
     drive(&mut p, &slaves, 0, 4, 0.8);
     // At step 4 the next prepare reorders the particles (every second step) by the cell
     // order of the step before, which the checkpoint must therefore keep.
-    p.checkpoint().expect("checkpoint");
+    p.checkpoint(&dir).expect("checkpoint");
+    assert!(dir.join("checkpoint.bin").is_file());
     let first = drive(&mut p, &slaves, 4, 5, 0.8);
-    p.restore().expect("restore");
+    p.restore(&dir).expect("restore");
     let second = drive(&mut p, &slaves, 4, 5, 0.8);
     assert_eq!(first, second);
+    // A fresh model of the case, coupled as the first, continues the same from the file.
+    let mut q = SphParticipant::new(&c, 1, None).expect("participant");
+    let couple = bottom_layer(&mut q);
+    q.couple(&couple).expect("couple");
+    q.restore(&dir).expect("restore into a fresh participant");
+    assert_eq!(first, drive(&mut q, &slaves, 4, 5, 0.8));
     // A checkpoint between prepare and advance is refused.
     p.prepare().expect("prepare");
-    let e = p.checkpoint().expect_err("mid-step checkpoint");
+    let e = p.checkpoint(&dir).expect_err("mid-step checkpoint");
     assert!(e.to_string().contains("between steps"), "{e}");
+    // Another case's participant refuses the file, naming it.
+    let other = case("other", TIED);
+    let mut r = SphParticipant::new(&other, 1, None).expect("participant");
+    let e = r.restore(&dir).expect_err("another case").to_string();
+    assert!(e.contains("checkpoint.bin") && e.contains("case"), "{e}");
+    let e = r
+        .restore(&temp_dir("empty"))
+        .expect_err("no file")
+        .to_string();
+    assert!(e.contains("checkpoint.bin"), "{e}");
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
@@ -370,4 +389,70 @@ fn sph_run_writes_gauges() {
     assert_eq!(rows.len() as u64, report.steps, "one row per step");
     assert!(rows.windows(2).all(|w| w[1][0] > w[0][0]), "times increase");
     let _ = std::fs::remove_dir_all(out);
+}
+
+/// The gauged block's participant writing into `out`, initialised and coupled (no
+/// slaves).
+fn gauged(c: &LoadedCase, out: &std::path::Path) -> SphParticipant {
+    let mut p = SphParticipant::new(c, 1, Some(out.to_owned())).expect("participant");
+    p.initialise().expect("initialise");
+    p.couple(&[]).expect("couple");
+    p
+}
+
+/// The output files of a participant's folder, sorted by name (the checkpoint aside).
+fn outputs(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .expect("folder")
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "checkpoint.bin")
+        .map(|n| (n.clone(), std::fs::read(dir.join(&n)).expect("file")))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn outputs_continue_bitwise_after_a_restore_elsewhere_and_in_place() {
+    let c = case("resume-outputs", &format!("{PENALTY}{GAUGES}"));
+    let (whole, first, second) = (
+        temp_dir("resume-whole"),
+        temp_dir("resume-first"),
+        temp_dir("resume-second"),
+    );
+    let mut p = gauged(&c, &whole);
+    drive(&mut p, &[], 0, 10, 1.0);
+    p.finalise().expect("finalise");
+    let expected = outputs(&whole);
+    assert!(expected.iter().filter(|(n, _)| n.ends_with(".vtp")).count() >= 3);
+    // Checkpoint at step 4, then go on to step 7 and stop without finalising.
+    let mut p = gauged(&c, &first);
+    drive(&mut p, &[], 0, 4, 1.0);
+    p.checkpoint(&first).expect("checkpoint");
+    let e = p.checkpoint(&second).expect_err("another folder");
+    assert!(e.to_string().contains("not the output folder"), "{e}");
+    drive(&mut p, &[], 4, 3, 1.0);
+    drop(p);
+    // Into another folder: the files up to the checkpoint are copied from `first`.
+    let mut q = gauged(&c, &second);
+    q.restore(&first).expect("restore");
+    drive(&mut q, &[], 4, 6, 1.0);
+    q.finalise().expect("finalise");
+    assert!(
+        outputs(&second) == expected,
+        "outputs after a restore elsewhere differ"
+    );
+    // In place: the files of `first` are cut back to the checkpoint.
+    let mut r = gauged(&c, &first);
+    r.restore(&first).expect("restore");
+    drive(&mut r, &[], 4, 6, 1.0);
+    r.finalise().expect("finalise");
+    assert!(
+        outputs(&first) == expected,
+        "outputs after a restore in place differ"
+    );
+    for d in [whole, first, second] {
+        let _ = std::fs::remove_dir_all(d);
+    }
 }

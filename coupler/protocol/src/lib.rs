@@ -20,19 +20,28 @@
 //!
 //! The headers carry the step number, so a message of the wrong step, kind or protocol
 //! version is an error that stops the run.
+//!
+//! Between two steps the master may send [`MessageKind::Checkpoint`]: each participant
+//! writes its complete state into the folder that the header's text names (see
+//! [`Message::with_folder`]) and answers [`MessageKind::Done`]. A restarted run sends
+//! [`MessageKind::Restore`] with the folder of such a checkpoint right after `Couple`,
+//! before the first `Prepare`; the participant reads its state back and continues its
+//! outputs from there (see [`Participant::restore`]).
 pub mod checkpoint;
 pub mod serve;
 pub mod shm;
 pub mod threads;
 
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this protocol; a partner of another version is refused at the handshake.
-pub const PROTOCOL_VERSION: u32 = 2;
+/// Version 3: `Checkpoint` and `Restore` name a folder in their text.
+pub const PROTOCOL_VERSION: u32 = 3;
 
-/// Bytes of free text in a header (error messages, partner names).
+/// Bytes of free text in a header (error messages, partner names, checkpoint folders).
 pub const TEXT_LEN: usize = 512;
 
 /// What a message is. Master → participant: `Initialise`, `Couple`, `Prepare`,
@@ -92,7 +101,9 @@ impl Role {
 /// Energy and momentum a participant reports with each step (J, kg m/s), for the
 /// coupled run's history and energy balance.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 pub struct Summary {
     pub kinetic: f64,
     pub internal: f64,
@@ -135,7 +146,7 @@ pub struct Header {
     pub compute_s: f64,
     pub summary: Summary,
     /// UTF-8 text, zero padded: the participant's name in `Interface`, the reason in
-    /// `Failed`.
+    /// `Failed`, the folder in `Checkpoint` and `Restore`.
     pub text: [u8; TEXT_LEN],
 }
 
@@ -174,6 +185,19 @@ impl Header {
         self.text[..end].copy_from_slice(&text.as_bytes()[..end]);
     }
 
+    /// Writes `text` whole, or fails (leaving the field as it was) when it is longer
+    /// than [`TEXT_LEN`] bytes or holds a zero byte.
+    pub fn try_set_text(&mut self, text: &str) -> Result<(), TextError> {
+        if text.len() > TEXT_LEN {
+            return Err(TextError::TooLong { len: text.len() });
+        }
+        if text.contains('\0') {
+            return Err(TextError::Zero);
+        }
+        self.set_text(text);
+        Ok(())
+    }
+
     /// The text field up to its first zero byte.
     pub fn text(&self) -> String {
         let end = self.text.iter().position(|&b| b == 0).unwrap_or(TEXT_LEN);
@@ -201,6 +225,17 @@ pub struct Record {
     pub force: [f64; 3],
 }
 
+/// Why a text does not fit a header.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TextError {
+    #[error("{len} bytes, a message holds at most {TEXT_LEN}")]
+    TooLong { len: usize },
+    #[error("it holds a zero byte")]
+    Zero,
+    #[error("it is not UTF-8")]
+    NotUtf8,
+}
+
 /// A header and its records.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Message {
@@ -216,6 +251,26 @@ impl Message {
         Self { header, records }
     }
 
+    /// A `Checkpoint` or `Restore` message for `step` naming the folder `dir` in its
+    /// text (the path as given, UTF-8, at most [`TEXT_LEN`] bytes: anything else is an
+    /// error, never a cut path).
+    pub fn with_folder(kind: MessageKind, step: u64, dir: &Path) -> Result<Self, FolderError> {
+        let mut m = Self::new(kind, step, Vec::new());
+        let error = |reason| FolderError {
+            dir: dir.to_owned(),
+            reason,
+        };
+        let text = dir.to_str().ok_or_else(|| error(TextError::NotUtf8))?;
+        m.header.try_set_text(text).map_err(error)?;
+        Ok(m)
+    }
+
+    /// The folder a `Checkpoint` or `Restore` names; `None` when the text is empty.
+    pub fn folder(&self) -> Option<PathBuf> {
+        let text = self.header.text();
+        (!text.is_empty()).then(|| PathBuf::from(text))
+    }
+
     /// A `Failed` answer for `step` with `reason`.
     pub fn failure(step: u64, reason: &str) -> Self {
         let mut m = Self::new(MessageKind::Failed, step, Vec::new());
@@ -223,6 +278,14 @@ impl Message {
         m.header.set_text(reason);
         m
     }
+}
+
+/// A folder that cannot travel in a `Checkpoint` or `Restore` message.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("checkpoint folder {}: {reason}", dir.display())]
+pub struct FolderError {
+    pub dir: PathBuf,
+    pub reason: TextError,
 }
 
 /// What a participant offers at the interface, before step 0.
@@ -312,7 +375,12 @@ impl ParticipantError {
 
 /// A solver component seen by the coupler. The master calls the methods in this order:
 /// `initialise`, `couple`, then per step `prepare` and `advance`, and at the end
-/// `finalise`; `checkpoint` and `restore` between steps.
+/// `finalise`; `checkpoint` between steps, and `restore` (in a restarted run) after
+/// `couple`, before the first `prepare`.
+///
+/// A participant with output files opens them at the first `prepare` (afresh) or at
+/// `restore` (continued), not at `initialise`: a run restarted in the folder of its
+/// checkpoint must find the files as the checkpoint left them.
 pub trait Participant {
     /// Short name used in messages (`sph-solver`, `fem-solver`, `mock-wall`).
     fn name(&self) -> &str;
@@ -326,10 +394,15 @@ pub trait Participant {
     fn prepare(&mut self) -> Result<Report, ParticipantError>;
     /// Applies `records` (see [`Record`]) and advances by `dt`.
     fn advance(&mut self, dt: f64, records: &[Record]) -> Result<Advanced, ParticipantError>;
-    /// Keeps the current state in memory.
-    fn checkpoint(&mut self) -> Result<(), ParticipantError>;
-    /// Returns to the last checkpoint.
-    fn restore(&mut self) -> Result<(), ParticipantError>;
+    /// Writes the complete state between two steps to `dir/checkpoint.bin`
+    /// ([`crate::checkpoint::FILE_NAME`], in the format of [`crate::checkpoint`]), with where its
+    /// output files stood; `dir` is the participant's own output folder when it has one
+    /// (the lengths recorded refer to the files there). Creates `dir` if needed.
+    fn checkpoint(&mut self, dir: &Path) -> Result<(), ParticipantError>;
+    /// Reads `dir/checkpoint.bin` (written by `checkpoint` of the same case), returns to
+    /// that state and continues its outputs from it: cut back to their recorded lengths
+    /// when its output folder is `dir`, copied up to them from `dir` otherwise.
+    fn restore(&mut self, dir: &Path) -> Result<(), ParticipantError>;
     /// Writes the participant's outputs.
     fn finalise(&mut self) -> Result<(), ParticipantError>;
 }

@@ -2,7 +2,10 @@
 //! calling a [`Participant`], over any [`Channel`].
 use std::time::Duration;
 
-use crate::{Channel, Header, Message, MessageKind, PROTOCOL_VERSION, Participant, TransportError};
+use crate::{
+    Channel, Header, Message, MessageKind, PROTOCOL_VERSION, Participant, ParticipantError,
+    TransportError,
+};
 
 /// Why a participant's loop ended early.
 #[derive(Debug, thiserror::Error)]
@@ -61,11 +64,13 @@ pub fn serve(
                     m
                 })
             }
-            Some(MessageKind::Checkpoint) => participant
-                .checkpoint()
-                .map(|()| Message::new(MessageKind::Done, header.step, Vec::new())),
-            Some(MessageKind::Restore) => participant
-                .restore()
+            Some(kind @ (MessageKind::Checkpoint | MessageKind::Restore)) => message
+                .folder()
+                .ok_or_else(|| ParticipantError::new(format!("{kind:?} names no folder")))
+                .and_then(|dir| match kind {
+                    MessageKind::Checkpoint => participant.checkpoint(&dir),
+                    _ => participant.restore(&dir),
+                })
                 .map(|()| Message::new(MessageKind::Done, header.step, Vec::new())),
             Some(MessageKind::Finalise) => {
                 let result = participant.finalise();
@@ -103,5 +108,93 @@ pub fn kind_name(header: &Header) -> String {
     match header.message_kind() {
         Some(k) => format!("{k:?}"),
         None => format!("unknown kind {}", header.kind),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::{Path, PathBuf};
+
+    use super::*;
+    use crate::{Advanced, InterfaceDescription, Record, Report, Role, TEXT_LEN};
+
+    /// Keeps the folders it was asked to checkpoint into and restore from.
+    #[derive(Default)]
+    struct Folders {
+        saved: Vec<PathBuf>,
+        restored: Vec<PathBuf>,
+    }
+
+    impl Participant for Folders {
+        fn name(&self) -> &str {
+            "folders"
+        }
+        fn role(&self) -> Role {
+            Role::Particles
+        }
+        fn initialise(&mut self) -> Result<InterfaceDescription, ParticipantError> {
+            Ok(InterfaceDescription::default())
+        }
+        fn couple(&mut self, _: &[Record]) -> Result<(), ParticipantError> {
+            Ok(())
+        }
+        fn prepare(&mut self) -> Result<Report, ParticipantError> {
+            Ok(Report::default())
+        }
+        fn advance(&mut self, _: f64, _: &[Record]) -> Result<Advanced, ParticipantError> {
+            Ok(Advanced::default())
+        }
+        fn checkpoint(&mut self, dir: &Path) -> Result<(), ParticipantError> {
+            self.saved.push(dir.to_owned());
+            Ok(())
+        }
+        fn restore(&mut self, dir: &Path) -> Result<(), ParticipantError> {
+            self.restored.push(dir.to_owned());
+            Ok(())
+        }
+        fn finalise(&mut self) -> Result<(), ParticipantError> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn checkpoint_and_restore_carry_their_folder() {
+        let (mut master, mut end) = crate::threads::pair("folders");
+        let server = std::thread::spawn(move || {
+            let mut p = Folders::default();
+            let r = serve(&mut p, &mut end, Duration::from_secs(10));
+            (p.saved, p.restored, r.is_ok())
+        });
+        let wait = Duration::from_secs(10);
+        let dir = Path::new("runs/x y/sph-é");
+        for kind in [MessageKind::Checkpoint, MessageKind::Restore] {
+            let m = Message::with_folder(kind, 4, dir).unwrap();
+            assert_eq!(m.folder().as_deref(), Some(dir));
+            master.send(m).unwrap();
+            let done = master.receive(wait).unwrap();
+            assert_eq!(done.header.message_kind(), Some(MessageKind::Done));
+        }
+        // Without a folder: a failure naming the message.
+        master
+            .send(Message::new(MessageKind::Checkpoint, 5, Vec::new()))
+            .unwrap();
+        let failed = master.receive(wait).unwrap();
+        assert_eq!(failed.header.message_kind(), Some(MessageKind::Failed));
+        assert!(failed.header.text().contains("names no folder"));
+        let (saved, restored, ok) = server.join().unwrap();
+        assert_eq!(
+            (saved, restored, ok),
+            (vec![dir.into()], vec![dir.into()], false)
+        );
+    }
+
+    #[test]
+    fn a_folder_longer_than_the_text_is_refused_not_cut() {
+        let long = PathBuf::from("d".repeat(TEXT_LEN + 1));
+        let e = Message::with_folder(MessageKind::Checkpoint, 0, &long).unwrap_err();
+        assert!(e.to_string().contains("at most 512"), "{e}");
+        let fits = PathBuf::from("d".repeat(TEXT_LEN));
+        let m = Message::with_folder(MessageKind::Restore, 0, &fits).unwrap();
+        assert_eq!(m.folder(), Some(fits));
     }
 }

@@ -62,10 +62,10 @@ impl Participant for Echo {
             summary: Summary::default(),
         })
     }
-    fn checkpoint(&mut self) -> Result<(), ParticipantError> {
+    fn checkpoint(&mut self, _dir: &Path) -> Result<(), ParticipantError> {
         Ok(())
     }
-    fn restore(&mut self) -> Result<(), ParticipantError> {
+    fn restore(&mut self, _dir: &Path) -> Result<(), ParticipantError> {
         Ok(())
     }
     fn finalise(&mut self) -> Result<(), ParticipantError> {
