@@ -45,6 +45,7 @@ fn measure(n: usize, transport: Transport, steps: usize) {
     let options = MasterOptions {
         progress: false,
         stop: Arc::new(AtomicBool::new(false)),
+        checkpoint: Default::default(),
     };
     let s = run_coupled(&loaded, &spec, transport, &options).unwrap_or_else(|e| panic!("{e}"));
     let _ = std::fs::remove_dir_all(&out);

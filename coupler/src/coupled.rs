@@ -8,6 +8,7 @@ use std::time::Instant;
 use hvi_case::{LoadedCase, MetricsSettings};
 use serde_json::{Value, json};
 
+use crate::checkpoint::Restart;
 use crate::launch::{LaunchSpec, Transport, launch};
 use crate::master::{CoupledRun, MasterOptions, run};
 use crate::output::Output;
@@ -21,7 +22,9 @@ pub struct CoupledSummary {
     pub json: Value,
 }
 
-/// Runs the coupled case `loaded` with its partners on `transport`.
+/// Runs the coupled case `loaded` with its partners on `transport`; with
+/// `options.checkpoint.restart`, continues that coupled checkpoint (see
+/// [`crate::checkpoint`]), whose file is checked before the partners start.
 pub fn run_coupled(
     loaded: &LoadedCase,
     spec: &LaunchSpec,
@@ -29,7 +32,16 @@ pub fn run_coupled(
     options: &MasterOptions,
 ) -> Result<CoupledSummary, CouplerError> {
     let start = Instant::now();
-    let mut output = Output::new(&spec.out)?;
+    let restart = options
+        .checkpoint
+        .restart
+        .as_deref()
+        .map(|file| Restart::read(loaded, file))
+        .transpose()?;
+    let mut output = match &restart {
+        Some(r) => r.resume_output(&spec.out)?,
+        None => Output::new(&spec.out)?,
+    };
     let failed = spec.out.join("FAILED");
     let _ = std::fs::remove_file(&failed);
     let result = (|| {
@@ -40,6 +52,7 @@ pub fn run_coupled(
             &mut launched.structure,
             Some(&mut output),
             options,
+            restart.as_ref(),
         )?;
         launched.finish();
         Ok(measured)

@@ -1,6 +1,7 @@
 //! hvi-cosim's coupler: the master algorithm that ties an SPH participant and an FE
 //! participant every explicit step (tied and penalty interfaces), the launchers for
 //! threads and iceoryx2 processes, mock partners, and the coupled run's outputs.
+pub mod checkpoint;
 pub mod coupled;
 pub mod geometry;
 pub mod interface;

@@ -234,7 +234,8 @@ fn run_fem(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<(), CliError> 
 fn coupler_error(e: hvi_coupler::partner::CouplerError) -> CliError {
     match e {
         hvi_coupler::partner::CouplerError::Setup(_)
-        | hvi_coupler::partner::CouplerError::Interface(_) => CliError::Usage(e.to_string()),
+        | hvi_coupler::partner::CouplerError::Interface(_)
+        | hvi_coupler::partner::CouplerError::Checkpoint(_) => CliError::Usage(e.to_string()),
         _ => CliError::Failed(e.to_string()),
     }
 }
@@ -245,13 +246,6 @@ fn run_coupled_case(
     transport: Transport,
     deadline_s: f64,
 ) -> Result<(), CliError> {
-    if args.checkpoint_every.is_some() || args.restart.is_some() {
-        return Err(CliError::Usage(format!(
-            "{}: --checkpoint-every and --restart work for SPH-only and FE-only cases; \
-             this case is coupled, and coupled runs cannot be checkpointed yet",
-            args.case.display()
-        )));
-    }
     if !(deadline_s.is_finite() && deadline_s > 0.0) {
         return Err(CliError::Usage(format!(
             "--deadline-s must be a positive number of seconds, got {deadline_s}"
@@ -271,6 +265,11 @@ fn run_coupled_case(
         Transport::Shm => hvi_coupler::launch::Transport::Shm,
     };
     let (p, s) = players(case).map_err(coupler_error)?;
+    let options = MasterOptions {
+        progress: !args.quiet,
+        stop: sph_solver::cli::stop_flag(),
+        checkpoint: args.checkpoint_options()?,
+    };
     if !args.quiet {
         eprintln!(
             "running coupled case {}: {} + {} over {}, {} thread(s) each, output in {}",
@@ -285,10 +284,6 @@ fn run_coupled_case(
             spec.out.display()
         );
     }
-    let options = MasterOptions {
-        progress: !args.quiet,
-        stop: sph_solver::cli::stop_flag(),
-    };
     let summary = run_coupled(case, &spec, transport, &options).map_err(coupler_error)?;
     println!(
         "{}: {} steps, {:.1} s wall, energy balance {:.2e}",

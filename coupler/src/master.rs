@@ -1,16 +1,23 @@
 //! The master algorithm: handshake, interface set-up, and the lockstep step loop of
 //! DESIGN.md (Coupling): Prepare both → agree dt → map loads → advance the structure →
 //! interpolate kinematics → advance the particles.
+//!
+//! With [`MasterOptions::checkpoint`] the loop writes coupled checkpoints, and
+//! given a [`Restart`] it continues from one (see [`crate::checkpoint`]).
 use std::collections::HashMap;
 use std::io::IsTerminal;
+use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use hvi_case::coupling::{Interface, MockPartner};
 use hvi_case::{Aabb, LoadedCase};
+use hvi_protocol::checkpoint::{Cadence, CheckpointOptions};
 use hvi_protocol::{InterfaceDescription, Message, MessageKind, Record, Role, Summary};
+use serde::{Deserialize, Serialize};
 
+use crate::checkpoint::{LoopState, Restart};
 use crate::geometry::Vec3;
 use crate::interface::{
     Bonded, Contact, Faces, InterfaceError, Masters, PenaltyStep, State, Tied, attach,
@@ -25,10 +32,17 @@ pub struct MasterOptions {
     pub progress: bool,
     /// Set from outside (Ctrl-C) to stop the run cleanly between steps.
     pub stop: Arc<AtomicBool>,
+    /// `every`: write a coupled checkpoint (the partners' and the master's
+    /// `checkpoint.bin`) at the first step boundary at or after each multiple of this
+    /// simulated time (s), which needs the output folder. `restart`: the master's
+    /// checkpoint to continue from, which [`run_coupled`](crate::coupled::run_coupled)
+    /// reads and hands to [`run`] as a [`Restart`].
+    pub checkpoint: CheckpointOptions,
 }
 
-/// Everything the coupled run measured, for metrics.json and the tests.
-#[derive(Clone, Debug, Default)]
+/// Everything the coupled run measured, for metrics.json and the tests. A checkpoint
+/// keeps all of it but the wall-clock times.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct CoupledRun {
     pub steps: u64,
     pub time: f64,
@@ -53,14 +67,16 @@ pub struct CoupledRun {
     pub max_bond_stretch: f64,
     /// Time of first contact (s), when a contact interface touched.
     pub first_contact: Option<f64>,
-    /// Wall time of the steps (s).
+    /// Wall time of the steps (s); in a restarted run, of its own steps.
+    #[serde(skip)]
     pub step_wall_s: f64,
     /// Part of it not spent computing in a partner: transport, mapping, bookkeeping (s).
+    #[serde(skip)]
     pub coupling_s: f64,
 }
 
 /// The two partners' summaries after a step, and the interface's own energy.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Totals {
     pub time: f64,
     pub particles: Summary,
@@ -351,13 +367,66 @@ fn check_role(p: &Partner, m: &Message, role: Role) -> Result<(), CouplerError> 
     Ok(())
 }
 
-/// Runs the coupled case with `particles` and `structure` to the case's end time.
+/// A `Checkpoint` or `Restore` message naming `dir`; a folder the message cannot carry
+/// is a set-up error.
+fn folder_message(kind: MessageKind, step: u64, dir: &Path) -> Result<Message, CouplerError> {
+    Message::with_folder(kind, step, dir).map_err(|e| CouplerError::Setup(e.to_string()))
+}
+
+/// Sends `Checkpoint` (`messages`, one each, for step `step` at `time`) to both
+/// partners and waits for both to be done.
+fn checkpoint_partners(
+    particles: &mut Partner,
+    structure: &mut Partner,
+    messages: &[Message; 2],
+    step: u64,
+    time: f64,
+) -> Result<(), CouplerError> {
+    for (p, m) in [&mut *particles, &mut *structure].into_iter().zip(messages) {
+        let mut m = m.clone();
+        m.header.step = step;
+        m.header.time = time;
+        p.send(m)?;
+    }
+    particles.receive(MessageKind::Done, step)?;
+    structure.receive(MessageKind::Done, step)?;
+    Ok(())
+}
+
+/// Sends `Restore` to both partners, each naming its folder beside the master's
+/// checkpoint; a partner that cannot restore is a set-up error (bad input).
+fn restore_partners(
+    particles: &mut Partner,
+    structure: &mut Partner,
+    restart: &Restart,
+) -> Result<(), CouplerError> {
+    let step = restart.state.step;
+    for p in [&mut *particles, &mut *structure] {
+        let dir = restart.partner_dir(&p.folder)?;
+        let mut m = folder_message(MessageKind::Restore, step, &dir)?;
+        m.header.time = restart.state.time;
+        p.request(m, MessageKind::Done).map_err(|e| match e {
+            CouplerError::Partner {
+                partner, message, ..
+            } => CouplerError::Setup(format!(
+                "{partner} cannot restart from {}: {message}",
+                dir.display()
+            )),
+            e => e,
+        })?;
+    }
+    Ok(())
+}
+
+/// Runs the coupled case with `particles` and `structure` to the case's end time, from
+/// t = 0 or, with `restart`, from that checkpoint (whose outputs `output` continues).
 pub fn run(
     loaded: &LoadedCase,
     particles: &mut Partner,
     structure: &mut Partner,
     output: Option<&mut Output>,
     options: &MasterOptions,
+    restart: Option<&Restart>,
 ) -> Result<CoupledRun, CouplerError> {
     let start = Instant::now();
     let mut output = output;
@@ -410,16 +479,85 @@ pub fn run(
 
     let t_end = loaded.case.time.end;
     let history_interval = loaded.case.time.history_interval;
-    let mut next_history = 0.0;
-    let mut time = 0.0;
-    let mut step: u64 = 0;
-    let mut damped = 0.0;
-    let mut dt_prev = 0.0;
+    let LoopState {
+        mut time,
+        mut step,
+        mut damped,
+        mut dt_prev,
+        mut next_history,
+        run: _,
+    } = match restart {
+        Some(r) => {
+            let saved = &r.state.run;
+            if (saved.particles, saved.slaves, saved.structure_nodes)
+                != (run.particles, run.slaves, run.structure_nodes)
+            {
+                return Err(CouplerError::Setup(format!(
+                    "{}: the checkpoint's interface ({} candidate particles, {} slaves, {} \
+                     nodes) is not this run's ({}, {}, {})",
+                    r.file.display(),
+                    saved.particles,
+                    saved.slaves,
+                    saved.structure_nodes,
+                    run.particles,
+                    run.slaves,
+                    run.structure_nodes
+                )));
+            }
+            restore_partners(particles, structure, r)?;
+            run = CoupledRun {
+                step_wall_s: 0.0,
+                coupling_s: 0.0,
+                ..saved.clone()
+            };
+            r.state.clone()
+        }
+        None => LoopState::default(),
+    };
+    let start_time = time;
+    let mut cadence = Cadence::new(options.checkpoint.every, time);
+    let checkpoint_messages = match (&cadence, output.as_deref()) {
+        (None, _) => None,
+        (Some(_), None) => {
+            return Err(CouplerError::Setup(
+                "checkpoints need the run's output folder".into(),
+            ));
+        }
+        (Some(_), Some(o)) => Some([
+            folder_message(
+                MessageKind::Checkpoint,
+                step,
+                &o.dir().join(&particles.folder),
+            )?,
+            folder_message(
+                MessageKind::Checkpoint,
+                step,
+                &o.dir().join(&structure.folder),
+            )?,
+        ]),
+    };
     let progress = options.progress && std::io::stderr().is_terminal();
     let mut last_progress = Instant::now();
     while time < t_end * (1.0 - 1e-12) {
         if options.stop.load(Ordering::Relaxed) {
             return Err(CouplerError::Interrupted { step, time });
+        }
+        if let (Some(c), Some(messages), Some(o)) = (
+            cadence.as_mut(),
+            checkpoint_messages.as_ref(),
+            output.as_deref_mut(),
+        ) && c.due(time)
+        {
+            checkpoint_partners(particles, structure, messages, step, time)?;
+            let state = LoopState {
+                time,
+                step,
+                damped,
+                dt_prev,
+                next_history,
+                run: run.clone(),
+            };
+            crate::checkpoint::write(loaded, o, &state)?;
         }
         let step_clock = Instant::now();
         let mut prepare = Message::new(MessageKind::Prepare, step, Vec::new());
@@ -580,7 +718,7 @@ pub fn run(
             let wall = start.elapsed().as_secs_f64();
             eprintln!(
                 "t = {time:.3e} s  step {step}  dt = {dt:.3e} s  wall {wall:.1} s  ETA {:.0} s",
-                wall * (t_end / time - 1.0)
+                wall * (t_end - time) / (time - start_time)
             );
         }
     }

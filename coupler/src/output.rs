@@ -5,6 +5,8 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use hvi_protocol::checkpoint;
+
 use crate::geometry::Vec3;
 use crate::master::Totals;
 use crate::partner::CouplerError;
@@ -16,6 +18,14 @@ pub struct HistoryRow<'a> {
     pub dt: f64,
     pub energy_error: f64,
     pub interface_work: f64,
+}
+
+/// Lengths (bytes, after a flush) of `history.csv` and `interface.csv` at a
+/// checkpoint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct OutputMark {
+    history: u64,
+    interface: u64,
 }
 
 #[derive(Debug)]
@@ -51,6 +61,40 @@ impl Output {
             dir: dir.to_path_buf(),
             history,
             interface,
+        })
+    }
+
+    /// Continues the CSV files in `dir` from a checkpoint that marked those in `from`
+    /// (the same folder, or the checkpoint's): cut back to, or copied up to, their
+    /// marked lengths.
+    pub fn resume(dir: &Path, from: &Path, mark: &OutputMark) -> Result<Self, CouplerError> {
+        std::fs::create_dir_all(dir).map_err(|e| CouplerError::io(dir, e))?;
+        let csv = |name: &str, len: u64| -> Result<BufWriter<File>, CouplerError> {
+            Ok(BufWriter::new(checkpoint::resume_file(
+                &from.join(name),
+                &dir.join(name),
+                len,
+            )?))
+        };
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            history: csv("history.csv", mark.history)?,
+            interface: csv("interface.csv", mark.interface)?,
+        })
+    }
+
+    /// Flushes the CSV files and marks their lengths, for a checkpoint.
+    pub fn mark(&mut self) -> Result<OutputMark, CouplerError> {
+        self.flush()?;
+        Ok(OutputMark {
+            history: checkpoint::written_len(
+                &self.dir.join("history.csv"),
+                self.history.get_mut(),
+            )?,
+            interface: checkpoint::written_len(
+                &self.dir.join("interface.csv"),
+                self.interface.get_mut(),
+            )?,
         })
     }
 

@@ -27,6 +27,10 @@ pub enum CouplerError {
     },
     #[error("interrupted at step {step} (t = {time:.6e} s)")]
     Interrupted { step: u64, time: f64 },
+    /// A checkpoint to restart from is unusable (or one could not be written); names
+    /// the file.
+    #[error(transparent)]
+    Checkpoint(#[from] hvi_protocol::checkpoint::CheckpointError),
 }
 
 impl CouplerError {
@@ -42,6 +46,9 @@ impl CouplerError {
 pub struct Partner {
     pub name: String,
     pub role: Role,
+    /// Its output folder below the run's (`sph`, `fem`, `mock`): where its part of a
+    /// coupled checkpoint goes.
+    pub folder: String,
     channel: Box<dyn Channel>,
     deadline: Duration,
 }
@@ -51,18 +58,26 @@ impl std::fmt::Debug for Partner {
         f.debug_struct("Partner")
             .field("name", &self.name)
             .field("role", &self.role)
+            .field("folder", &self.folder)
             .field("deadline", &self.deadline)
             .finish()
     }
 }
 
 impl Partner {
-    /// `name` is what the coupler expects at the other end; `deadline` bounds every
-    /// wait for an answer.
-    pub fn new(name: &str, role: Role, channel: Box<dyn Channel>, deadline: Duration) -> Self {
+    /// `name` is what the coupler expects at the other end, `folder` its output folder
+    /// below the run's; `deadline` bounds every wait for an answer.
+    pub fn new(
+        name: &str,
+        role: Role,
+        folder: &str,
+        channel: Box<dyn Channel>,
+        deadline: Duration,
+    ) -> Self {
         Self {
             name: name.to_owned(),
             role,
+            folder: folder.to_owned(),
             channel,
             deadline,
         }

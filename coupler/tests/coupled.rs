@@ -1,6 +1,7 @@
 //! Coupled runs on threads against exact answers: a pulse through a tied interface, a
-//! shock through it, and each solver alone against a mock partner. Also the refusals
-//! before step 0 (protocol version, interface mismatch).
+//! shock through it, and each solver alone against a mock partner; a run restarted from
+//! its coupled checkpoint. Also the refusals before step 0 (protocol version, interface
+//! mismatch).
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -26,6 +27,7 @@ fn options() -> MasterOptions {
     MasterOptions {
         progress: false,
         stop: Arc::new(AtomicBool::new(false)),
+        checkpoint: Default::default(),
     }
 }
 
@@ -192,13 +194,71 @@ fn a_partner_of_another_protocol_version_is_refused_before_step_0() {
     let spec = spec("mock-wall", "coarse", &[]);
     let loaded = hvi_case::load(&spec.case, spec.resolution.as_deref(), &spec.set).unwrap();
     let d = Duration::from_secs(5);
-    let mut particles = Partner::new("old-solver", Role::Particles, Box::new(OtherVersion), d);
-    let mut structure = Partner::new("old-wall", Role::Structure, Box::new(OtherVersion), d);
-    let e = run(&loaded, &mut particles, &mut structure, None, &options())
-        .expect_err("version 99 must be refused")
-        .to_string();
+    let mut particles = Partner::new(
+        "old-solver",
+        Role::Particles,
+        "sph",
+        Box::new(OtherVersion),
+        d,
+    );
+    let mut structure = Partner::new(
+        "old-wall",
+        Role::Structure,
+        "mock",
+        Box::new(OtherVersion),
+        d,
+    );
+    let e = run(
+        &loaded,
+        &mut particles,
+        &mut structure,
+        None,
+        &options(),
+        None,
+    )
+    .expect_err("version 99 must be refused")
+    .to_string();
     assert!(
         e.contains("old-solver") && e.contains("protocol version 99") && e.contains("step 0"),
         "{e}"
     );
+}
+
+#[test]
+fn a_restarted_run_against_the_mocked_loads_continues_bitwise() {
+    let mut whole = spec("mock-loads", "coarse", &[]);
+    whole.out = scratch("mock-loads-whole");
+    let loaded = hvi_case::load(&whole.case, whole.resolution.as_deref(), &whole.set).unwrap();
+    let run = |spec: &LaunchSpec, every: Option<f64>, restart: Option<PathBuf>| {
+        let mut o = options();
+        o.checkpoint.every = every;
+        o.checkpoint.restart = restart;
+        run_coupled(&loaded, spec, Transport::Threads, &o).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let a = run(&whole, None, None);
+    let mut checkpointed = whole.clone();
+    checkpointed.out = scratch("mock-loads-checkpointed");
+    let t_end = loaded.case.time.end;
+    run(&checkpointed, Some(0.4 * t_end), None);
+    let file = checkpointed.out.join("checkpoint.bin");
+    let parts = ["mock", "fem"].map(|d| checkpointed.out.join(d).join("checkpoint.bin"));
+    assert!(file.is_file() && parts.iter().all(|p| p.is_file()));
+    let mut resumed = whole.clone();
+    resumed.out = scratch("mock-loads-resumed");
+    let c = run(&resumed, None, Some(file));
+    for name in [
+        "history.csv",
+        "interface.csv",
+        "fem/history.csv",
+        "fem/gauges.csv",
+    ] {
+        let read = |d: &std::path::Path| std::fs::read(d.join(name)).unwrap();
+        assert!(read(&whole.out) == read(&resumed.out), "{name} differs");
+    }
+    assert_eq!(a.json["energy"], c.json["energy"]);
+    assert_eq!(a.json["metrics"], c.json["metrics"]);
+    assert_eq!(a.run.steps, c.run.steps);
+    for d in [whole.out, checkpointed.out, resumed.out] {
+        let _ = std::fs::remove_dir_all(d);
+    }
 }

@@ -1,7 +1,9 @@
 //! `coupler run --checkpoint-every` and `--restart`: a run continued from its
-//! checkpoint writes the same outputs, byte for byte, as the uninterrupted run; a
-//! checkpoint of other settings and a coupled case are refused with one clear line.
-use std::path::Path;
+//! checkpoint writes the same outputs, byte for byte, as the uninterrupted run, for an
+//! FE-only case and for coupled cases (over threads and over shared memory, into a
+//! fresh folder and in place); a checkpoint of other settings, of another case or of
+//! another kind of run is refused with one clear line naming the file.
+use std::path::{Path, PathBuf};
 
 use hvi_e2e::{coupler, metrics, scratch};
 
@@ -66,17 +68,186 @@ fn restart_from_a_checkpoint_continues_bitwise() {
     let other_arg = other.to_str().expect("utf-8 path");
     args.extend_from_slice(&["--restart", file_arg, "--out", other_arg]);
     refused(coupler(&args), "checkpoint.bin");
+    // A coupled run does not continue an FE-only checkpoint.
     let coupled = [
         "run",
         "cases/interface-pulse.toml",
         "--resolution",
         "coarse",
         "--quiet",
-        "--checkpoint-every",
-        "1e-6",
+        "--restart",
+        file_arg,
         "--out",
         other_arg,
     ];
-    refused(coupler(&coupled), "coupled");
+    refused(
+        coupler(&coupled),
+        "checkpoint.bin: checkpoint of a `fem` run",
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// `coupler run CASE --resolution coarse --threads 1 --quiet --transport T EXTRA --out OUT`.
+fn coupled(case: &str, transport: &str, extra: &[&str], out: &Path) -> std::process::Output {
+    let mut args = vec![
+        "run",
+        case,
+        "--resolution",
+        "coarse",
+        "--threads",
+        "1",
+        "--quiet",
+        "--transport",
+        transport,
+    ];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--out", out.to_str().expect("utf-8 path")]);
+    coupler(&args)
+}
+
+/// Every output file below `dir` (relative path, bytes), sorted; the checkpoint files,
+/// the run's metrics.json and report.md (which hold wall-clock times) left out.
+fn outputs(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    fn walk(root: &Path, dir: &Path, found: &mut Vec<(PathBuf, Vec<u8>)>) {
+        for e in std::fs::read_dir(dir).expect("folder").flatten() {
+            let (path, name) = (e.path(), e.file_name());
+            let timed = dir == root && (name == "metrics.json" || name == "report.md");
+            if path.is_dir() {
+                walk(root, &path, found);
+            } else if name != "checkpoint.bin" && !timed {
+                let rel = path.strip_prefix(root).expect("below root").to_owned();
+                found.push((rel, std::fs::read(&path).expect("file")));
+            }
+        }
+    }
+    let mut found = Vec::new();
+    walk(dir, dir, &mut found);
+    found.sort();
+    found
+}
+
+/// `metrics.json` without the fields that describe the run rather than its physics.
+fn physics(out: &Path) -> serde_json::Value {
+    let mut m = metrics(out);
+    for key in ["wall_s", "transport", "timing"] {
+        m.as_object_mut().map(|o| o.remove(key));
+    }
+    m
+}
+
+/// Asserts that the run in `b` wrote what the run in `a` wrote, byte for byte.
+fn same_outputs(a: &Path, b: &Path, what: &str) {
+    let (x, y) = (outputs(a), outputs(b));
+    let names = |v: &[(PathBuf, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&x), names(&y), "{what}: other files");
+    for ((name, p), (_, q)) in x.iter().zip(&y) {
+        assert!(p == q, "{what}: {} differs", name.display());
+    }
+    assert_eq!(physics(a), physics(b), "{what}: metrics.json");
+}
+
+/// Runs `case` whole, with a checkpoint at `every` (on `transport`), restarted from it
+/// into a fresh folder (threads) and in place (`transport`): all three write what the
+/// whole run wrote. Returns the files compared.
+fn restarts_bitwise(case: &str, every: &str, transport: &str) -> usize {
+    let stem = Path::new(case)
+        .file_stem()
+        .unwrap_or_default()
+        .to_string_lossy();
+    let root = scratch(&format!("coupled-restart-{stem}-{transport}"));
+    let (whole, checkpointed, fresh) = (root.join("whole"), root.join("ckpt"), root.join("fresh"));
+    ok(coupled(case, "threads", &[], &whole));
+    ok(coupled(
+        case,
+        transport,
+        &["--checkpoint-every", every],
+        &checkpointed,
+    ));
+    same_outputs(&whole, &checkpointed, "with checkpoints");
+    let file = checkpointed.join("checkpoint.bin");
+    assert!(file.is_file(), "no coupled checkpoint written");
+    let file = file.to_str().expect("utf-8 path");
+    ok(coupled(case, "threads", &["--restart", file], &fresh));
+    same_outputs(&whole, &fresh, "restarted into a fresh folder");
+    // In place: the files of the finished run are cut back to the checkpoint.
+    ok(coupled(
+        case,
+        transport,
+        &["--restart", file],
+        &checkpointed,
+    ));
+    same_outputs(&whole, &checkpointed, "restarted in place");
+    let files = outputs(&whole).len();
+    let _ = std::fs::remove_dir_all(&root);
+    files
+}
+
+#[test]
+fn a_coupled_sph_fe_run_restarts_bitwise() {
+    // One checkpoint at 2.5 µs of 4.5 µs; frames at 3 and 4.5 µs come after it.
+    let files = restarts_bitwise("cases/interface-pulse.toml", "2.5e-6", "threads");
+    assert!(files >= 12, "{files} files compared");
+}
+
+#[test]
+fn a_coupled_run_over_shared_memory_restarts_bitwise() {
+    restarts_bitwise("cases/interface-pulse.toml", "2.5e-6", "shm");
+}
+
+#[test]
+fn a_coupled_run_against_a_mock_restarts_bitwise() {
+    restarts_bitwise("cases/mock-wall.toml", "2.2e-6", "threads");
+}
+
+#[test]
+fn a_coupled_restart_refuses_other_checkpoints_naming_the_file() {
+    let root = scratch("coupled-restart-refused");
+    let pulse = root.join("pulse");
+    ok(coupled(
+        "cases/interface-pulse.toml",
+        "threads",
+        &["--checkpoint-every", "2.5e-6"],
+        &pulse,
+    ));
+    let file = pulse.join("checkpoint.bin");
+    let file_arg = file.to_str().expect("utf-8 path");
+    let other = root.join("other");
+    // Another case.
+    refused(
+        coupled(
+            "cases/mock-wall.toml",
+            "threads",
+            &["--restart", file_arg],
+            &other,
+        ),
+        "checkpoint.bin: checkpoint of case `interface-pulse`",
+    );
+    // An SPH-only or FE-only run does not continue a coupled checkpoint.
+    let mut args: Vec<&str> = CASE.to_vec();
+    args.extend_from_slice(&["--restart", file_arg]);
+    args.extend_from_slice(&["--out", other.to_str().expect("utf-8 path")]);
+    refused(coupler(&args), "checkpoint of a `coupled` run");
+    // A partner's part missing.
+    std::fs::remove_file(pulse.join("fem").join("checkpoint.bin")).expect("fem part");
+    refused(
+        coupled(
+            "cases/interface-pulse.toml",
+            "threads",
+            &["--restart", file_arg],
+            &other,
+        ),
+        "fem/checkpoint.bin",
+    );
+    // Not a checkpoint at all.
+    let junk = pulse.join("history.csv");
+    refused(
+        coupled(
+            "cases/interface-pulse.toml",
+            "threads",
+            &["--restart", junk.to_str().expect("utf-8 path")],
+            &other,
+        ),
+        "history.csv: not a checkpoint file",
+    );
     let _ = std::fs::remove_dir_all(&root);
 }
