@@ -250,7 +250,9 @@ fn a_restarted_run_against_the_mocked_loads_continues_bitwise() {
         "history.csv",
         "interface.csv",
         "fem/history.csv",
-        "fem/gauges.csv",
+        "fem/fem.pvd",
+        "fem/fem_0004.vtu",
+        "fem/metrics.json",
     ] {
         let read = |d: &std::path::Path| std::fs::read(d.join(name)).unwrap();
         assert!(read(&whole.out) == read(&resumed.out), "{name} differs");

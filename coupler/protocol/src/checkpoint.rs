@@ -17,7 +17,7 @@
 //! reader never sees a half-written checkpoint.
 //!
 //! The output files a run appends to (`history.csv`, `gauges.csv`, ...) are continued
-//! with [`reopen_at`]: the checkpoint keeps each file's length in bytes at the moment
+//! with [`resume_file`]: the checkpoint keeps each file's length in bytes at the moment
 //! it was written (after a flush), and a restart cuts the file back to that length.
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
