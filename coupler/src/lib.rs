@@ -3,6 +3,7 @@
 //! threads and iceoryx2 processes, mock partners, and the coupled run's outputs.
 pub mod arrival;
 pub mod bench;
+pub mod checkpoint;
 pub mod coupled;
 pub mod geometry;
 pub mod interface;

@@ -96,7 +96,7 @@ fn symmetry_fraction(case: &LoadedCase, axis: Axis, centre: [f64; 3]) -> f64 {
 }
 
 /// A measurement in progress.
-#[derive(Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub(crate) enum Measurement {
     Debris {
         settings: DebrisCloudSettings,

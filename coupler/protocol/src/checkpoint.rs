@@ -17,7 +17,7 @@
 //! reader never sees a half-written checkpoint.
 //!
 //! The output files a run appends to (`history.csv`, `gauges.csv`, ...) are continued
-//! with [`reopen_at`]: the checkpoint keeps each file's length in bytes at the moment
+//! with [`resume_file`]: the checkpoint keeps each file's length in bytes at the moment
 //! it was written (after a flush), and a restart cuts the file back to that length.
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
@@ -141,6 +141,24 @@ pub fn write<T: Serialize>(path: &Path, header: &Header, body: &T) -> Result<(),
 pub fn read<T: DeserializeOwned>(path: &Path) -> Result<(Header, T), CheckpointError> {
     let bytes = std::fs::read(path).map_err(|e| CheckpointError::io(path, e))?;
     let (header, body) = split(path, &bytes)?;
+    let body: T = postcard::from_bytes(body).map_err(|e| CheckpointError::Corrupt {
+        path: path.to_owned(),
+        message: format!("state: {e}"),
+    })?;
+    Ok((header, body))
+}
+
+/// Reads the checkpoint `path` as [`read`] does, but checks its header against
+/// `expected` ([`check`]; its step and time are not compared) before decoding the body,
+/// so that a file of another solver or case is refused as such, not as an undecodable
+/// state.
+pub fn read_checked<T: DeserializeOwned>(
+    path: &Path,
+    expected: &Header,
+) -> Result<(Header, T), CheckpointError> {
+    let bytes = std::fs::read(path).map_err(|e| CheckpointError::io(path, e))?;
+    let (header, body) = split(path, &bytes)?;
+    check(path, &header, expected)?;
     let body: T = postcard::from_bytes(body).map_err(|e| CheckpointError::Corrupt {
         path: path.to_owned(),
         message: format!("state: {e}"),
