@@ -1,0 +1,682 @@
+//! The plots of a finished run folder, from its own output files.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::chart::{Histogram, LineChart, Marker, Series, bin_samples};
+use crate::csv::{Table, read_csv};
+use crate::field::{Colouring, Fringe, Shapes, SideView};
+use crate::vtk::{Frame, PvdEntry, read_frame, read_pvd};
+use crate::{PlotError, Size};
+
+/// A coordinate axis.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Axis {
+    X,
+    Y,
+    #[default]
+    Z,
+}
+
+impl Axis {
+    fn index(self) -> usize {
+        self as usize
+    }
+
+    fn name(index: usize) -> &'static str {
+        ["x", "y", "z"][index % 3]
+    }
+}
+
+/// What [`plots_for_run`] draws and how.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunPlotOptions {
+    /// Times (s) of the frames to draw side views and fringes of, each taken as the
+    /// nearest frame. Default `None`: every frame, or `max_frames` of them evenly spread
+    /// from the first to the last when there are more.
+    pub times: Option<Vec<f64>>,
+    /// Most frames drawn when `times` is `None`. Default 6.
+    pub max_frames: usize,
+    /// Impact axis: the side view's horizontal axis and the direction of the axial
+    /// velocity; the side view's vertical axis is the next one (z → x, x → y, y → z).
+    /// The projectile is taken to fly towards +axis. Default z.
+    pub axis: Axis,
+    /// Debris plane (m): particles with an axial coordinate beyond it are debris. Default
+    /// `None`: the rear face (largest axial coordinate) in the first frame of the first
+    /// part at rest ahead of the projectile; no `mass_velocity.png` when there is none.
+    pub z_rear: Option<f64>,
+    /// Impact speed (m/s), for the marker at 90 % of it. Default `None`: the fastest
+    /// part's mass-averaged axial speed in the first frame.
+    pub impact_speed: Option<f64>,
+    /// Part names by `part_id`; a missing one shows as "part N". Default none.
+    pub part_names: Vec<String>,
+    /// Direction the FE fringe is seen along. Default `None`: the axis of the mesh's
+    /// smallest extent (a plate normal to z is seen along z, over the x–y plane).
+    pub fe_view: Option<Axis>,
+    /// Image size. Default 1200 × 800 px.
+    pub size: Size,
+}
+
+impl Default for RunPlotOptions {
+    fn default() -> Self {
+        Self {
+            times: None,
+            max_frames: 6,
+            axis: Axis::Z,
+            z_rear: None,
+            impact_speed: None,
+            part_names: Vec::new(),
+            fe_view: None,
+            size: Size::default(),
+        }
+    }
+}
+
+/// Writes the plots the run folder `dir` allows into `dir/plots/` and returns their
+/// paths, in this order:
+///
+/// - `energy.png`: every energy column (`*_j`) of `history.csv` against time;
+/// - `gauges.png`, `gauges_sph.png`, `gauges_fem.png`: from `gauges.csv`,
+///   `sph/gauges.csv`, `fem/gauges.csv`, stresses (MPa) above velocities (m/s);
+/// - `side_view_part_TT.png`, `side_view_velocity_TT.png` (TT: time in µs) for the
+///   chosen frames of `particles.pvd` or `sph/particles.pvd`: all particles projected
+///   onto the (axis, next axis) plane, coloured by part and by axial velocity, on axes
+///   shared by all frames;
+/// - `mass_velocity.png`: the debris of the last particle frame (beyond the debris
+///   plane), mass per axial-velocity bin, scaled to the whole body when `metrics.json`
+///   gives a symmetry fraction, with a marker at 90 % of the impact speed;
+/// - `von_mises_TT.png` for the chosen frames of `fem.pvd` or `fem/fem.pvd`: element
+///   von Mises stress (or the mean of the nodes' when only nodes carry it) on the
+///   projected elements, nearest the viewer on top (the viewer on the low side).
+///
+/// A file the folder lacks gives no plot; a file that is there but unreadable is an
+/// error naming it.
+pub fn plots_for_run(dir: &Path, options: &RunPlotOptions) -> Result<Vec<PathBuf>, PlotError> {
+    let meta = std::fs::metadata(dir).map_err(|e| PlotError::io(dir, e))?;
+    if !meta.is_dir() {
+        return Err(PlotError::invalid(dir, "not a folder"));
+    }
+    let out = dir.join("plots");
+    std::fs::create_dir_all(&out).map_err(|e| PlotError::io(&out, e))?;
+    let run = dir
+        .canonicalize()
+        .ok()
+        .and_then(|d| d.file_name().map(|n| format!(" — {}", n.to_string_lossy())))
+        .unwrap_or_default();
+    let mut written = Vec::new();
+    let history = dir.join("history.csv");
+    if history.is_file() {
+        let path = out.join("energy.png");
+        energy(&read_csv(&history)?, &path, &run, options.size)?;
+        written.push(path);
+    }
+    for (csv, png) in [
+        ("gauges.csv", "gauges.png"),
+        ("sph/gauges.csv", "gauges_sph.png"),
+        ("fem/gauges.csv", "gauges_fem.png"),
+    ] {
+        let file = dir.join(csv);
+        if file.is_file() {
+            let path = out.join(png);
+            gauges(&read_csv(&file)?, csv, &path, &run, options.size)?;
+            written.push(path);
+        }
+    }
+    if let Some(pvd) = first_file(dir, &["particles.pvd", "sph/particles.pvd"]) {
+        particle_plots(dir, &pvd, &out, options, &mut written)?;
+    }
+    if let Some(pvd) = first_file(dir, &["fem.pvd", "fem/fem.pvd"]) {
+        fe_plots(&pvd, &out, options, &mut written)?;
+    }
+    Ok(written)
+}
+
+fn first_file(dir: &Path, names: &[&str]) -> Option<PathBuf> {
+    names.iter().map(|n| dir.join(n)).find(|p| p.is_file())
+}
+
+/// The time column (`t` or `t_s`, else the first) in µs.
+fn time_us(table: &Table) -> Vec<f64> {
+    let t = table
+        .column("t")
+        .or_else(|| table.column("t_s"))
+        .or_else(|| table.data.first().map(Vec::as_slice))
+        .unwrap_or(&[]);
+    t.iter().map(|t| t * 1e6).collect()
+}
+
+fn series(name: String, x: &[f64], y: &[f64], scale: f64) -> Series {
+    Series {
+        name,
+        points: x.iter().zip(y).map(|(&x, &y)| (x, y * scale)).collect(),
+    }
+}
+
+fn energy(table: &Table, path: &Path, run: &str, size: Size) -> Result<(), PlotError> {
+    let t = time_us(table);
+    let lines = table
+        .columns
+        .iter()
+        .zip(&table.data)
+        .filter_map(|(name, y)| {
+            let quantity = name.strip_suffix("_j")?;
+            Some(series(quantity.replace('_', " "), &t, y, 1.0))
+        })
+        .collect();
+    crate::line_chart(
+        path,
+        &LineChart {
+            title: format!("Energy history{run}"),
+            x_label: "time (µs)".into(),
+            y_label: "energy (J)".into(),
+            series: lines,
+            size,
+            ..Default::default()
+        },
+    )
+}
+
+/// What a gauge column holds, from its name: stress-like (Pa) or velocity (m/s).
+fn gauge_quantity(column: &str) -> Option<(String, bool)> {
+    let name = column
+        .strip_suffix("_pa")
+        .or_else(|| column.strip_suffix("_m_s"))
+        .unwrap_or(column);
+    let stress = [
+        "pressure",
+        "von_mises",
+        "sxx",
+        "syy",
+        "szz",
+        "sxy",
+        "syz",
+        "szx",
+    ]
+    .iter()
+    .any(|q| name.ends_with(q));
+    let velocity = ["vx", "vy", "vz"].iter().any(|q| name.ends_with(q));
+    (stress || velocity).then(|| (name.to_owned(), stress))
+}
+
+fn gauges(table: &Table, csv: &str, path: &Path, run: &str, size: Size) -> Result<(), PlotError> {
+    let t = time_us(table);
+    let (mut stress, mut velocity) = (Vec::new(), Vec::new());
+    for (column, y) in table.columns.iter().zip(&table.data) {
+        match gauge_quantity(column) {
+            Some((name, true)) => stress.push(series(name, &t, y, 1e-6)),
+            Some((name, false)) => velocity.push(series(name, &t, y, 1.0)),
+            None => {}
+        }
+    }
+    let panel = |what: &str, y_label: &str, series: Vec<Series>| LineChart {
+        title: format!("Gauges ({csv}): {what}{run}"),
+        x_label: "time (µs)".into(),
+        y_label: y_label.into(),
+        series,
+        size,
+        ..Default::default()
+    };
+    let mut panels = Vec::new();
+    if !stress.is_empty() || velocity.is_empty() {
+        panels.push(panel(
+            "stress",
+            "MPa (stresses tension +, pressure compression +)",
+            stress,
+        ));
+    }
+    if !velocity.is_empty() {
+        panels.push(panel("velocity", "velocity (m/s)", velocity));
+    }
+    crate::stacked_line_charts(path, &panels)
+}
+
+/// A particle frame reduced to what the plots need (SI units).
+struct Particles {
+    time: f64,
+    /// Axial coordinate (m).
+    axial: Vec<f64>,
+    /// Coordinate along the side view's vertical axis (m).
+    side: Vec<f64>,
+    /// Axial velocity (m/s).
+    velocity: Vec<f64>,
+    part: Vec<usize>,
+    /// Mass (kg); NaN when the frame has none.
+    mass: Vec<f64>,
+}
+
+fn load_particles(entry: &PvdEntry, axis: usize) -> Result<Particles, PlotError> {
+    let f = read_frame(&entry.file, Some(&["velocity", "part_id", "mass"]))?;
+    let n = f.points.len();
+    let velocity = match f.point_array("velocity") {
+        Some(v) if v.components == 3 => (0..n).map(|i| v.get(i, axis)).collect(),
+        _ => {
+            return Err(PlotError::parse(
+                &f.path,
+                "no 3-component velocity point array",
+            ));
+        }
+    };
+    let scalar = |name: &str| f.point_array(name).filter(|a| a.components == 1);
+    Ok(Particles {
+        time: entry.time,
+        axial: f.points.iter().map(|p| p[axis]).collect(),
+        side: f.points.iter().map(|p| p[(axis + 1) % 3]).collect(),
+        velocity,
+        part: scalar("part_id").map_or(vec![0; n], |a| {
+            a.values.iter().map(|&v| v.max(0.0) as usize).collect()
+        }),
+        mass: scalar("mass").map_or(vec![f64::NAN; n], |a| a.values.clone()),
+    })
+}
+
+/// (impact speed m/s, debris plane m) read off the first frame: the fastest part's
+/// mass-averaged axial speed, and the rear face of the first part at rest ahead of it.
+fn detect(first: &Particles) -> (Option<f64>, Option<f64>) {
+    #[derive(Default)]
+    struct Part {
+        momentum: f64,
+        moment: f64,
+        mass: f64,
+        lo: f64,
+        hi: f64,
+    }
+    let mut parts: BTreeMap<usize, Part> = BTreeMap::new();
+    for i in 0..first.axial.len() {
+        let m = if first.mass[i].is_finite() {
+            first.mass[i]
+        } else {
+            1.0
+        };
+        let (z, v) = (first.axial[i], first.velocity[i]);
+        if !(z.is_finite() && v.is_finite()) {
+            continue;
+        }
+        let p = parts.entry(first.part[i]).or_insert(Part {
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+            ..Default::default()
+        });
+        p.momentum += m * v;
+        p.moment += m * z;
+        p.mass += m;
+        p.lo = p.lo.min(z);
+        p.hi = p.hi.max(z);
+    }
+    let speed = |p: &Part| {
+        if p.mass > 0.0 {
+            p.momentum / p.mass
+        } else {
+            0.0
+        }
+    };
+    let Some(projectile) = parts
+        .values()
+        .max_by(|a, b| speed(a).abs().total_cmp(&speed(b).abs()))
+    else {
+        return (None, None);
+    };
+    let v = speed(projectile);
+    if v.abs() <= 0.0 {
+        return (None, None);
+    }
+    let centre = projectile.moment / projectile.mass;
+    let target = parts
+        .iter()
+        .filter(|(_, p)| speed(p).abs() < 1e-3 * v.abs() && p.lo > centre)
+        .min_by(|a, b| a.1.lo.total_cmp(&b.1.lo));
+    let rear = target.map(|(&id, p)| p.hi + 0.5 * layer_spacing(first, id));
+    (Some(v.abs()), if v > 0.0 { rear } else { None })
+}
+
+/// The smallest gap between the distinct axial coordinates of part `id`'s particles
+/// (the lattice spacing of a part at rest; particle centres lie half of it inside the
+/// part's faces); 0 for fewer than two layers.
+fn layer_spacing(p: &Particles, id: usize) -> f64 {
+    let mut z: Vec<f64> = (0..p.axial.len())
+        .filter(|&i| p.part[i] == id && p.axial[i].is_finite())
+        .map(|i| p.axial[i])
+        .collect();
+    z.sort_by(f64::total_cmp);
+    let extent = z.last().zip(z.first()).map_or(0.0, |(hi, lo)| hi - lo);
+    z.windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|&d| d > 1e-6 * extent)
+        .fold(f64::INFINITY, f64::min)
+        .min(extent)
+        .max(0.0)
+}
+
+/// The `q`-quantile (0 to 1) of the finite `values`; `None` if there are none.
+fn quantile(values: impl Iterator<Item = f64>, q: f64) -> Option<f64> {
+    let mut v: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    let k = ((v.len() - 1) as f64 * q.clamp(0.0, 1.0)).round() as usize;
+    Some(*v.select_nth_unstable_by(k, f64::total_cmp).1)
+}
+
+/// Indices of the entries to draw: the nearest to each of `times`, or all, or `max`
+/// evenly spread from the first to the last.
+fn choose(entries: &[PvdEntry], times: Option<&[f64]>, max: usize) -> Vec<usize> {
+    let n = entries.len();
+    let mut picked: Vec<usize> = match times {
+        Some(times) => times
+            .iter()
+            .filter(|t| t.is_finite())
+            .filter_map(|&t| {
+                (0..n).min_by(|&a, &b| {
+                    (entries[a].time - t)
+                        .abs()
+                        .total_cmp(&(entries[b].time - t).abs())
+                })
+            })
+            .collect(),
+        None if n <= max => (0..n).collect(),
+        None if max == 1 => vec![n - 1],
+        None => (0..max)
+            .map(|i| ((i * (n - 1)) as f64 / (max - 1) as f64).round() as usize)
+            .collect(),
+    };
+    picked.sort_unstable();
+    picked.dedup();
+    picked
+}
+
+/// File-name tags of the times `t` (s): µs with one decimal, ".0" dropped, made unique.
+fn time_tags(times: &[f64]) -> Vec<String> {
+    let mut tags: Vec<String> = Vec::new();
+    for (k, t) in times.iter().enumerate() {
+        let us = format!("{:.1}", t * 1e6);
+        let mut tag = us.strip_suffix(".0").unwrap_or(&us).replace('-', "m");
+        if tags.contains(&tag) {
+            tag = format!("{tag}_{k}");
+        }
+        tags.push(tag);
+    }
+    tags
+}
+
+/// `symmetry_fraction` of the run's `metrics.json` (in `dirs`, first found), if in (0, 1].
+fn symmetry_fraction(dirs: &[&Path]) -> Option<f64> {
+    dirs.iter().find_map(|d| {
+        let text = std::fs::read_to_string(d.join("metrics.json")).ok()?;
+        let json: serde_json::Value = serde_json::from_str(&text).ok()?;
+        json["symmetry_fraction"]
+            .as_f64()
+            .filter(|f| *f > 0.0 && *f <= 1.0)
+    })
+}
+
+fn particle_plots(
+    dir: &Path,
+    pvd: &Path,
+    out: &Path,
+    options: &RunPlotOptions,
+    written: &mut Vec<PathBuf>,
+) -> Result<(), PlotError> {
+    let entries = read_pvd(pvd)?;
+    let (Some(first), Some(last)) = (entries.first(), entries.len().checked_sub(1)) else {
+        return Ok(());
+    };
+    let axis = options.axis.index();
+    let chosen = choose(&entries, options.times.as_deref(), options.max_frames);
+    let mut frames = Vec::with_capacity(chosen.len());
+    for &i in &chosen {
+        frames.push(load_particles(&entries[i], axis)?);
+    }
+    let need_detection = options.z_rear.is_none() || options.impact_speed.is_none();
+    let detected = match (need_detection, chosen.first()) {
+        (false, _) => (None, None),
+        (true, Some(0)) => detect(&frames[0]),
+        (true, _) => detect(&load_particles(first, axis)?),
+    };
+    let impact_speed = options.impact_speed.or(detected.0);
+    let z_rear = options.z_rear.or(detected.1);
+    let mm = |v: &[f64]| -> Vec<f64> { v.iter().map(|x| x * 1e3).collect() };
+    let all =
+        |f: fn(&Particles) -> &Vec<f64>| frames.iter().flat_map(move |p| f(p).iter().copied());
+    let x_range = crate::canvas::pad(
+        crate::canvas::span(all(|p| &p.axial).map(|v| v * 1e3), false),
+        0.03,
+        false,
+    );
+    let y_range = crate::canvas::pad(
+        crate::canvas::span(all(|p| &p.side).map(|v| v * 1e3), false),
+        0.03,
+        false,
+    );
+    // Colours span 0 (or the slowest but a few) to the impact speed (or the fastest but
+    // a few), so that a stray fast particle does not wash out the cloud.
+    let v_range = (
+        quantile(all(|p| &p.velocity), 0.002).map_or(0.0, |v| v.min(0.0)) * 1e-3,
+        impact_speed
+            .or_else(|| quantile(all(|p| &p.velocity), 0.998))
+            .map_or(1.0, |v| v.max(0.0))
+            * 1e-3,
+    );
+    let (a, s) = (Axis::name(axis), Axis::name(axis + 1));
+    let tags = time_tags(&frames.iter().map(|p| p.time).collect::<Vec<_>>());
+    for (p, tag) in frames.iter().zip(&tags) {
+        let points: Vec<[f64; 2]> = mm(&p.axial)
+            .into_iter()
+            .zip(mm(&p.side))
+            .map(|(h, v)| [h, v])
+            .collect();
+        let t_us = p.time * 1e6;
+        let base = SideView {
+            title: String::new(),
+            x_label: format!("{a} (mm)"),
+            y_label: format!("{s} (mm)"),
+            points,
+            colouring: Colouring::Category {
+                category: p.part.clone(),
+                names: options.part_names.clone(),
+            },
+            x_range: Some(x_range),
+            y_range: Some(y_range),
+            size: options.size,
+        };
+        let path = out.join(format!("side_view_part_{tag}.png"));
+        crate::scatter_side_view(
+            &path,
+            &SideView {
+                title: format!(
+                    "Side view by part, t = {t_us:.2} µs ({} particles)",
+                    p.axial.len()
+                ),
+                ..base.clone()
+            },
+        )?;
+        written.push(path);
+        let path = out.join(format!("side_view_velocity_{tag}.png"));
+        crate::scatter_side_view(
+            &path,
+            &SideView {
+                title: format!("Side view by axial velocity, t = {t_us:.2} µs"),
+                colouring: Colouring::Scalar {
+                    values: p.velocity.iter().map(|v| v * 1e-3).collect(),
+                    label: format!("axial velocity v{a} (km/s)"),
+                    range: Some(v_range),
+                },
+                ..base
+            },
+        )?;
+        written.push(path);
+    }
+    let Some(z_rear) = z_rear else {
+        return Ok(());
+    };
+    let last_frame = match chosen.last() {
+        Some(&i) if i == last => None,
+        _ => Some(load_particles(&entries[last], axis)?),
+    };
+    let Some(p) = last_frame.as_ref().or(frames.last()) else {
+        return Ok(());
+    };
+    let fraction = symmetry_fraction(&[dir, pvd.parent().unwrap_or(dir)]);
+    let scale = 1e3 / fraction.unwrap_or(1.0);
+    let debris: Vec<(f64, f64)> = (0..p.axial.len())
+        .filter(|&i| p.axial[i] > z_rear)
+        .map(|i| (p.velocity[i] * 1e-3, p.mass[i] * scale))
+        .collect();
+    let total: f64 = debris.iter().map(|d| d.1).filter(|m| m.is_finite()).sum();
+    let top = impact_speed.map_or(f64::NEG_INFINITY, |v| 1.1e-3 * v);
+    let (lo, hi) = crate::canvas::span(debris.iter().map(|d| d.0).chain([0.0, top]), false);
+    let path = out.join("mass_velocity.png");
+    crate::histogram(
+        &path,
+        &Histogram {
+            title: format!(
+                "Debris ({a} > {:.3} mm) at t = {:.2} µs: {} particles, {total:.3} g",
+                z_rear * 1e3,
+                p.time * 1e6,
+                debris.len()
+            ),
+            x_label: format!("axial velocity v{a} (km/s)"),
+            y_label: match fraction {
+                Some(f) if f < 1.0 => format!("mass per bin (g, whole body = model / {f})"),
+                _ => "mass per bin (g)".into(),
+            },
+            bins: bin_samples(debris, 50, lo, hi),
+            marker: impact_speed.map(|v| Marker {
+                x: 0.9e-3 * v,
+                label: format!("90 % of impact speed ({:.3} km/s)", 0.9e-3 * v),
+            }),
+            size: options.size,
+        },
+    )?;
+    written.push(path);
+    Ok(())
+}
+
+/// The (horizontal, vertical) axes of the plane seen along `view`.
+fn plane(view: usize) -> (usize, usize) {
+    match view {
+        0 => (2, 1),
+        1 => (2, 0),
+        _ => (0, 1),
+    }
+}
+
+/// Convex hull of `points`, counter-clockwise (Andrew's monotone chain).
+fn hull(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    points.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    points.dedup();
+    if points.len() < 3 {
+        return points;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * points.len());
+    for pass in [points.clone(), points.into_iter().rev().collect()] {
+        let start = h.len();
+        for p in pass {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], p) <= 0.0 {
+                h.pop();
+            }
+            h.push(p);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// The fringe of one FE frame seen along `view`: polygons and von Mises stress (MPa).
+fn fe_shapes(f: &Frame, view: usize) -> (Shapes, Vec<f64>) {
+    let (a, b) = plane(view);
+    let nodal = f.point_array("von_mises").filter(|v| v.components == 1);
+    let element = f.cell_array("von_mises").filter(|v| v.components == 1);
+    let eroded = f.cell_array("eroded");
+    if f.offsets.is_empty() {
+        let points = f.points.iter().map(|p| [p[a] * 1e3, p[b] * 1e3]).collect();
+        let values = (0..f.points.len())
+            .map(|i| nodal.map_or(f64::NAN, |v| v.values[i] * 1e-6))
+            .collect();
+        return (Shapes::Points(points), values);
+    }
+    let mut cells: Vec<(f64, Vec<[f64; 2]>, f64)> = Vec::new();
+    for (e, nodes) in f.cells().enumerate() {
+        if eroded.is_some_and(|er| er.values[e] != 0.0) || nodes.is_empty() {
+            continue;
+        }
+        let value = match (element, nodal) {
+            (Some(v), _) => v.values[e],
+            (None, Some(v)) => nodes.iter().map(|&n| v.values[n]).sum::<f64>() / nodes.len() as f64,
+            (None, None) => f64::NAN,
+        };
+        let depth = nodes.iter().map(|&n| f.points[n][view]).sum::<f64>() / nodes.len() as f64;
+        let corners = hull(
+            nodes
+                .iter()
+                .map(|&n| [f.points[n][a] * 1e3, f.points[n][b] * 1e3])
+                .collect(),
+        );
+        cells.push((depth, corners, value * 1e-6));
+    }
+    cells.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let values = cells.iter().map(|c| c.2).collect();
+    (
+        Shapes::Polygons(cells.into_iter().map(|c| c.1).collect()),
+        values,
+    )
+}
+
+fn fe_plots(
+    pvd: &Path,
+    out: &Path,
+    options: &RunPlotOptions,
+    written: &mut Vec<PathBuf>,
+) -> Result<(), PlotError> {
+    let entries = read_pvd(pvd)?;
+    let chosen = choose(&entries, options.times.as_deref(), options.max_frames);
+    let mut frames = Vec::with_capacity(chosen.len());
+    for &i in &chosen {
+        frames.push((
+            entries[i].time,
+            read_frame(&entries[i].file, Some(&["von_mises", "eroded"]))?,
+        ));
+    }
+    let Some((_, first)) = frames.first() else {
+        return Ok(());
+    };
+    let view = options.fe_view.map_or_else(
+        || {
+            let extent = |k: usize| {
+                let (lo, hi) = crate::canvas::span(first.points.iter().map(|p| p[k]), false);
+                hi - lo
+            };
+            (0..3)
+                .min_by(|&i, &j| extent(i).total_cmp(&extent(j)))
+                .unwrap_or(2)
+        },
+        Axis::index,
+    );
+    let shapes: Vec<_> = frames.iter().map(|(_, f)| fe_shapes(f, view)).collect();
+    let top = crate::canvas::span(shapes.iter().flat_map(|s| s.1.iter().copied()), false).1;
+    let (h, v) = plane(view);
+    let tags = time_tags(&frames.iter().map(|f| f.0).collect::<Vec<_>>());
+    for (((t, _), (shapes, values)), tag) in frames.iter().zip(shapes).zip(tags) {
+        let path = out.join(format!("von_mises_{tag}.png"));
+        crate::fringe(
+            &path,
+            &Fringe {
+                title: format!(
+                    "FE von Mises stress, t = {:.2} µs, seen along {}",
+                    t * 1e6,
+                    Axis::name(view)
+                ),
+                x_label: format!("{} (mm)", Axis::name(h)),
+                y_label: format!("{} (mm)", Axis::name(v)),
+                shapes,
+                values,
+                label: "von Mises stress (MPa)".into(),
+                range: Some((0.0, top.max(0.0))),
+                size: options.size,
+            },
+        )?;
+        written.push(path);
+    }
+    Ok(())
+}
