@@ -83,6 +83,30 @@ enum Command {
         #[arg(long = "unsafe")]
         allow_unsafe: bool,
     },
+    /// Draw the PNG plots of a finished run folder into DIR/plots (energy and gauge
+    /// histories, debris side views, mass–velocity histogram, FE von Mises fringes).
+    Plots {
+        /// Run folder (the --out of `coupler run`).
+        dir: std::path::PathBuf,
+        /// The run's case file, for the part names in the side views' legend.
+        #[arg(long)]
+        case: Option<std::path::PathBuf>,
+    },
+}
+
+/// `coupler plots`: writes DIR/plots/*.png and lists them.
+fn plots(dir: &std::path::Path, case: Option<&std::path::Path>) -> Result<(), CliError> {
+    let mut options = hvi_plot::RunPlotOptions::default();
+    if let Some(case) = case {
+        let loaded = hvi_case::load_with(case, None, &[], &LoadOptions { allow_unsafe: true })?;
+        options.part_names = loaded.case.parts.iter().map(|p| p.name.clone()).collect();
+    }
+    let written =
+        hvi_plot::plots_for_run(dir, &options).map_err(|e| CliError::Failed(e.to_string()))?;
+    for path in &written {
+        println!("{}", path.display());
+    }
+    Ok(())
 }
 
 fn check(
@@ -435,6 +459,7 @@ fn main() -> ExitCode {
             set,
             allow_unsafe,
         } => check(case, resolution.as_deref(), set, *allow_unsafe),
+        Command::Plots { dir, case } => plots(dir, case.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
