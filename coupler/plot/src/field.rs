@@ -246,7 +246,7 @@ fn category_order(category: &[usize], names: &[String]) -> Vec<(usize, String, u
             (c, name, count)
         })
         .collect();
-    groups.sort_by(|a, b| b.2.cmp(&a.2));
+    groups.sort_by_key(|g| std::cmp::Reverse(g.2));
     groups
 }
 

@@ -680,3 +680,7 @@ fn fe_plots(
     }
     Ok(())
 }
+
+#[cfg(test)]
+#[path = "run_tests.rs"]
+mod tests;
