@@ -87,7 +87,9 @@ impl Default for RunPlotOptions {
 ///   gives a symmetry fraction, with a marker at 90 % of the impact speed;
 /// - `von_mises_TT.png` for the chosen frames of `fem.pvd` or `fem/fem.pvd`: element
 ///   von Mises stress (or the mean of the nodes' when only nodes carry it) on the
-///   projected elements, nearest the viewer on top (the viewer on the low side).
+///   projected elements, nearest the viewer on top; the viewer stands where the plot's
+///   axes put it in a right-handed frame (x right and y up: on the +z side; z right and
+///   x up: +y; z right and y up: −x).
 ///
 /// A file the folder lacks gives no plot; a file that is there but unreadable is an
 /// error naming it.
@@ -550,12 +552,13 @@ fn particle_plots(
     Ok(())
 }
 
-/// The (horizontal, vertical) axes of the plane seen along `view`.
-fn plane(view: usize) -> (usize, usize) {
+/// The (horizontal, vertical) axes of the plane seen along `view`, and the side the
+/// viewer stands on (+1: +view side), horizontal × vertical.
+fn plane(view: usize) -> (usize, usize, f64) {
     match view {
-        0 => (2, 1),
-        1 => (2, 0),
-        _ => (0, 1),
+        0 => (2, 1, -1.0),
+        1 => (2, 0, 1.0),
+        _ => (0, 1, 1.0),
     }
 }
 
@@ -585,7 +588,7 @@ fn hull(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
 
 /// The fringe of one FE frame seen along `view`: polygons and von Mises stress (MPa).
 fn fe_shapes(f: &Frame, view: usize) -> (Shapes, Vec<f64>) {
-    let (a, b) = plane(view);
+    let (a, b, side) = plane(view);
     let nodal = f.point_array("von_mises").filter(|v| v.components == 1);
     let element = f.cell_array("von_mises").filter(|v| v.components == 1);
     let eroded = f.cell_array("eroded");
@@ -606,16 +609,18 @@ fn fe_shapes(f: &Frame, view: usize) -> (Shapes, Vec<f64>) {
             (None, Some(v)) => nodes.iter().map(|&n| v.values[n]).sum::<f64>() / nodes.len() as f64,
             (None, None) => f64::NAN,
         };
-        let depth = nodes.iter().map(|&n| f.points[n][view]).sum::<f64>() / nodes.len() as f64;
+        // Distance towards the viewer: the nearest element is drawn last.
+        let near =
+            side * nodes.iter().map(|&n| f.points[n][view]).sum::<f64>() / nodes.len() as f64;
         let corners = hull(
             nodes
                 .iter()
                 .map(|&n| [f.points[n][a] * 1e3, f.points[n][b] * 1e3])
                 .collect(),
         );
-        cells.push((depth, corners, value * 1e-6));
+        cells.push((near, corners, value * 1e-6));
     }
-    cells.sort_by(|x, y| y.0.total_cmp(&x.0));
+    cells.sort_by(|x, y| x.0.total_cmp(&y.0));
     let values = cells.iter().map(|c| c.2).collect();
     (
         Shapes::Polygons(cells.into_iter().map(|c| c.1).collect()),
@@ -655,7 +660,7 @@ fn fe_plots(
     );
     let shapes: Vec<_> = frames.iter().map(|(_, f)| fe_shapes(f, view)).collect();
     let top = crate::canvas::span(shapes.iter().flat_map(|s| s.1.iter().copied()), false).1;
-    let (h, v) = plane(view);
+    let (h, v, _) = plane(view);
     let tags = time_tags(&frames.iter().map(|f| f.0).collect::<Vec<_>>());
     for (((t, _), (shapes, values)), tag) in frames.iter().zip(shapes).zip(tags) {
         let path = out.join(format!("von_mises_{tag}.png"));

@@ -331,6 +331,33 @@ fn projected_hexahedra_are_their_outlines() {
     assert!(p.iter().all(|q| q.len() == 4));
 }
 
+#[test]
+fn nearer_elements_cover_farther_ones() {
+    // Two hexahedra stacked along z (z from 0 to 1 and 1 to 2 mm), von Mises 1 and 2 MPa.
+    let mut points = Vec::new();
+    for k in 0..3 {
+        for &(x, y) in &[(0.0, 0.0), (1e-3, 0.0), (1e-3, 1e-3), (0.0, 1e-3)] {
+            points.push([x, y, k as f64 * 1e-3]);
+        }
+    }
+    let f = Frame {
+        path: PathBuf::from("stack.vtu"),
+        time: None,
+        points,
+        point_data: Vec::new(),
+        cell_data: vec![crate::vtk::DataArray {
+            name: "von_mises".into(),
+            components: 1,
+            values: vec![1e6, 2e6],
+        }],
+        connectivity: (0..8).chain(4..12).collect(),
+        offsets: vec![8, 16],
+    };
+    // Seen along z with x right and y up the viewer is on the +z side: the upper
+    // element is drawn last.
+    assert_eq!(fe_shapes(&f, 2).1, [1.0, 2.0]);
+}
+
 fn read_frame_text(text: &str) -> Frame {
     let dir = test_dir("run-frame");
     let path = dir.join("fem_0000.vtu");

@@ -65,7 +65,8 @@ impl Frame {
         self.cell_data.iter().find(|a| a.name == name)
     }
 
-    /// Point indices of every cell.
+    /// Point indices of every cell. Panics when `offsets` do not run up to the end of
+    /// `connectivity`, which a frame from [`read_frame`] never has.
     pub fn cells(&self) -> impl Iterator<Item = &[usize]> {
         let starts = std::iter::once(0).chain(self.offsets.iter().copied());
         starts
