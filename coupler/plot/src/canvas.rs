@@ -172,9 +172,10 @@ pub(crate) fn tick(v: &f64) -> String {
     }
 }
 
-/// Distinct colours for series and categories (Tableau 10), repeating after ten.
+/// Distinct colours for series and categories (Tableau 10, then six darker ones),
+/// repeating after sixteen.
 pub(crate) fn palette(i: usize) -> RGBColor {
-    const COLOURS: [RGBColor; 10] = [
+    const COLOURS: [RGBColor; 16] = [
         RGBColor(31, 119, 180),
         RGBColor(255, 127, 14),
         RGBColor(44, 160, 44),
@@ -185,6 +186,12 @@ pub(crate) fn palette(i: usize) -> RGBColor {
         RGBColor(127, 127, 127),
         RGBColor(188, 189, 34),
         RGBColor(23, 190, 207),
+        RGBColor(0, 0, 0),
+        RGBColor(0, 0, 128),
+        RGBColor(128, 0, 0),
+        RGBColor(0, 100, 100),
+        RGBColor(110, 110, 0),
+        RGBColor(90, 0, 120),
     ];
     COLOURS[i % COLOURS.len()]
 }

@@ -399,6 +399,16 @@ fn time_tags(times: &[f64]) -> Vec<String> {
     tags
 }
 
+/// The unit velocities up to `max` (m/s) are shown in, and its size (m/s): km/s from
+/// 100 m/s up, else m/s.
+fn velocity_unit(max: f64) -> (&'static str, f64) {
+    if max >= 100.0 {
+        ("km/s", 1e3)
+    } else {
+        ("m/s", 1.0)
+    }
+}
+
 /// `symmetry_fraction` of the run's `metrics.json` (in `dirs`, first found), if in (0, 1].
 fn symmetry_fraction(dirs: &[&Path]) -> Option<f64> {
     dirs.iter().find_map(|d| {
@@ -450,13 +460,11 @@ fn particle_plots(
     );
     // Colours span 0 (or the slowest but a few) to the impact speed (or the fastest but
     // a few), so that a stray fast particle does not wash out the cloud.
-    let v_range = (
-        quantile(all(|p| &p.velocity), 0.002).map_or(0.0, |v| v.min(0.0)) * 1e-3,
-        impact_speed
-            .or_else(|| quantile(all(|p| &p.velocity), 0.998))
-            .map_or(1.0, |v| v.max(0.0))
-            * 1e-3,
-    );
+    let lo = quantile(all(|p| &p.velocity), 0.002).map_or(0.0, |v| v.min(0.0));
+    let hi = quantile(all(|p| &p.velocity), 0.998)
+        .map_or(1.0, |v| v.max(impact_speed.unwrap_or(0.0)).max(0.0));
+    let (unit, per) = velocity_unit(lo.abs().max(hi));
+    let v_range = (lo / per, hi / per);
     let (a, s) = (Axis::name(axis), Axis::name(axis + 1));
     let tags = time_tags(&frames.iter().map(|p| p.time).collect::<Vec<_>>());
     for (p, tag) in frames.iter().zip(&tags) {
@@ -497,8 +505,8 @@ fn particle_plots(
             &SideView {
                 title: format!("Side view by axial velocity, t = {t_us:.2} µs"),
                 colouring: Colouring::Scalar {
-                    values: p.velocity.iter().map(|v| v * 1e-3).collect(),
-                    label: format!("axial velocity v{a} (km/s)"),
+                    values: p.velocity.iter().map(|v| v / per).collect(),
+                    label: format!("axial velocity v{a} ({unit})"),
                     range: Some(v_range),
                 },
                 ..base
@@ -520,10 +528,10 @@ fn particle_plots(
     let scale = 1e3 / fraction.unwrap_or(1.0);
     let debris: Vec<(f64, f64)> = (0..p.axial.len())
         .filter(|&i| p.axial[i] > z_rear)
-        .map(|i| (p.velocity[i] * 1e-3, p.mass[i] * scale))
+        .map(|i| (p.velocity[i] / per, p.mass[i] * scale))
         .collect();
     let total: f64 = debris.iter().map(|d| d.1).filter(|m| m.is_finite()).sum();
-    let top = impact_speed.map_or(f64::NEG_INFINITY, |v| 1.1e-3 * v);
+    let top = impact_speed.map_or(f64::NEG_INFINITY, |v| 1.1 * v / per);
     let (lo, hi) = crate::canvas::span(debris.iter().map(|d| d.0).chain([0.0, top]), false);
     let path = out.join("mass_velocity.png");
     crate::histogram(
@@ -535,15 +543,15 @@ fn particle_plots(
                 p.time * 1e6,
                 debris.len()
             ),
-            x_label: format!("axial velocity v{a} (km/s)"),
+            x_label: format!("axial velocity v{a} ({unit})"),
             y_label: match fraction {
                 Some(f) if f < 1.0 => format!("mass per bin (g, whole body = model / {f})"),
                 _ => "mass per bin (g)".into(),
             },
             bins: bin_samples(debris, 50, lo, hi),
             marker: impact_speed.map(|v| Marker {
-                x: 0.9e-3 * v,
-                label: format!("90 % of impact speed ({:.3} km/s)", 0.9e-3 * v),
+                x: 0.9 * v / per,
+                label: format!("90 % of impact speed ({:.3} {unit})", 0.9 * v / per),
             }),
             size: options.size,
         },
