@@ -458,8 +458,9 @@ fn particle_plots(
         0.03,
         false,
     );
-    // Colours span 0 (or the slowest but a few) to the impact speed (or the fastest but
-    // a few), so that a stray fast particle does not wash out the cloud.
+    // Colours span 0 (or the slowest but a few) to the fastest but a few or the impact
+    // speed, whichever is higher, so that a stray fast particle does not wash out the
+    // cloud.
     let lo = quantile(all(|p| &p.velocity), 0.002).map_or(0.0, |v| v.min(0.0));
     let hi = quantile(all(|p| &p.velocity), 0.998)
         .map_or(1.0, |v| v.max(impact_speed.unwrap_or(0.0)).max(0.0));
@@ -525,6 +526,45 @@ fn particle_plots(
         return Ok(());
     };
     let fraction = symmetry_fraction(&[dir, pvd.parent().unwrap_or(dir)]);
+    let path = out.join("mass_velocity.png");
+    let units = Units {
+        axis: a,
+        velocity: unit,
+        per,
+    };
+    crate::histogram(
+        &path,
+        &debris_histogram(p, z_rear, impact_speed, &units, fraction, options.size),
+    )?;
+    written.push(path);
+    Ok(())
+}
+
+/// How the particle plots name the impact axis and show velocities.
+struct Units {
+    /// Name of the impact axis.
+    axis: &'static str,
+    /// Velocity unit and its size (m/s).
+    velocity: &'static str,
+    per: f64,
+}
+
+/// Mass per axial-velocity bin of the particles of `p` beyond `z_rear` (m), in g, scaled
+/// to the whole body by the symmetry `fraction`; bins from 0 (or the slowest) to 1.1
+/// times the impact speed (or the fastest), a marker at 0.9 times the impact speed.
+fn debris_histogram(
+    p: &Particles,
+    z_rear: f64,
+    impact_speed: Option<f64>,
+    units: &Units,
+    fraction: Option<f64>,
+    size: Size,
+) -> Histogram {
+    let Units {
+        axis: a,
+        velocity: unit,
+        per,
+    } = *units;
     let scale = 1e3 / fraction.unwrap_or(1.0);
     let debris: Vec<(f64, f64)> = (0..p.axial.len())
         .filter(|&i| p.axial[i] > z_rear)
@@ -533,31 +573,25 @@ fn particle_plots(
     let total: f64 = debris.iter().map(|d| d.1).filter(|m| m.is_finite()).sum();
     let top = impact_speed.map_or(f64::NEG_INFINITY, |v| 1.1 * v / per);
     let (lo, hi) = crate::canvas::span(debris.iter().map(|d| d.0).chain([0.0, top]), false);
-    let path = out.join("mass_velocity.png");
-    crate::histogram(
-        &path,
-        &Histogram {
-            title: format!(
-                "Debris ({a} > {:.3} mm) at t = {:.2} µs: {} particles, {total:.3} g",
-                z_rear * 1e3,
-                p.time * 1e6,
-                debris.len()
-            ),
-            x_label: format!("axial velocity v{a} ({unit})"),
-            y_label: match fraction {
-                Some(f) if f < 1.0 => format!("mass per bin (g, whole body = model / {f})"),
-                _ => "mass per bin (g)".into(),
-            },
-            bins: bin_samples(debris, 50, lo, hi),
-            marker: impact_speed.map(|v| Marker {
-                x: 0.9 * v / per,
-                label: format!("90 % of impact speed ({:.3} {unit})", 0.9 * v / per),
-            }),
-            size: options.size,
+    Histogram {
+        title: format!(
+            "Debris ({a} > {:.3} mm) at t = {:.2} µs: {} particles, {total:.3} g",
+            z_rear * 1e3,
+            p.time * 1e6,
+            debris.len()
+        ),
+        x_label: format!("axial velocity v{a} ({unit})"),
+        y_label: match fraction {
+            Some(f) if f < 1.0 => format!("mass per bin (g, whole body = model / {f})"),
+            _ => "mass per bin (g)".into(),
         },
-    )?;
-    written.push(path);
-    Ok(())
+        bins: bin_samples(debris, 50, lo, hi),
+        marker: impact_speed.map(|v| Marker {
+            x: 0.9 * v / per,
+            label: format!("90 % of impact speed ({:.3} {unit})", 0.9 * v / per),
+        }),
+        size,
+    }
 }
 
 /// The (horizontal, vertical) axes of the plane seen along `view`, and the side the
