@@ -493,7 +493,7 @@ fn particle_plots(
             &path,
             &SideView {
                 title: format!(
-                    "Side view by part, t = {t_us:.2} µs ({} particles)",
+                    "Side view by part at {t_us:.2} µs ({} particles)",
                     p.axial.len()
                 ),
                 ..base.clone()
@@ -504,7 +504,7 @@ fn particle_plots(
         crate::scatter_side_view(
             &path,
             &SideView {
-                title: format!("Side view by axial velocity, t = {t_us:.2} µs"),
+                title: format!("Side view by axial velocity at {t_us:.2} µs"),
                 colouring: Colouring::Scalar {
                     values: p.velocity.iter().map(|v| v / per).collect(),
                     label: format!("axial velocity v{a} ({unit})"),
@@ -575,7 +575,7 @@ fn debris_histogram(
     let (lo, hi) = crate::canvas::span(debris.iter().map(|d| d.0).chain([0.0, top]), false);
     Histogram {
         title: format!(
-            "Debris ({a} > {:.3} mm) at t = {:.2} µs: {} particles, {total:.3} g",
+            "Debris ({a} > {:.3} mm) at {:.2} µs: {} particles, {total:.3} g",
             z_rear * 1e3,
             p.time * 1e6,
             debris.len()
@@ -710,7 +710,7 @@ fn fe_plots(
             &path,
             &Fringe {
                 title: format!(
-                    "FE von Mises stress, t = {:.2} µs, seen along {}",
+                    "FE von Mises stress at {:.2} µs, seen along {}",
                     t * 1e6,
                     Axis::name(view)
                 ),
