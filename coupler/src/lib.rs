@@ -13,4 +13,5 @@ pub mod mock;
 pub mod output;
 pub mod partner;
 pub mod pulse;
+pub mod report;
 pub mod stress;

@@ -118,7 +118,7 @@ fn plots(dir: &std::path::Path, case: Option<&std::path::Path>) -> Result<(), Cl
     let mut options = hvi_plot::RunPlotOptions::default();
     if let Some(case) = case {
         let loaded = hvi_case::load_with(case, None, &[], &LoadOptions { allow_unsafe: true })?;
-        options.part_names = loaded.case.parts.iter().map(|p| p.name.clone()).collect();
+        options = hvi_coupler::report::options(&loaded);
     }
     let written =
         hvi_plot::plots_for_run(dir, &options).map_err(|e| CliError::Failed(e.to_string()))?;
@@ -370,9 +370,22 @@ fn mock(args: &ParticipantArgs) -> Result<(), CliError> {
 
 fn run(args: &RunArgs, transport: Transport, deadline_s: f64) -> Result<(), CliError> {
     let case = args.load()?;
+    run_solvers(args, &case, transport, deadline_s)?;
+    let out = args.out_dir(&case);
+    hvi_coupler::report::add_plots(&out, &case)
+        .map(|_| ())
+        .map_err(|e| CliError::Failed(e.to_string()))
+}
+
+fn run_solvers(
+    args: &RunArgs,
+    case: &hvi_case::LoadedCase,
+    transport: Transport,
+    deadline_s: f64,
+) -> Result<(), CliError> {
     let coupled = !case.case.interfaces.is_empty() || case.case.mock.is_some();
     if coupled {
-        return run_coupled_case(args, &case, transport, deadline_s);
+        return run_coupled_case(args, case, transport, deadline_s);
     }
     if case.case.fem.is_some() {
         if !case.case.parts.is_empty() {
@@ -381,7 +394,7 @@ fn run(args: &RunArgs, transport: Transport, deadline_s: f64) -> Result<(), CliE
                 args.case.display()
             )));
         }
-        return run_fem(args, &case);
+        return run_fem(args, case);
     }
     if transport == Transport::Shm && !args.quiet {
         eprintln!(
@@ -389,7 +402,7 @@ fn run(args: &RunArgs, transport: Transport, deadline_s: f64) -> Result<(), CliE
             case.case.name
         );
     }
-    run_sph(args, &case).map(|_| ())
+    run_sph(args, case).map(|_| ())
 }
 
 /// `coupler stress`: runs the suite's variants one after the other and writes the table.
@@ -507,6 +520,8 @@ fn bench(
             .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))
     };
     write("bench.md", table.clone())?;
+    hvi_coupler::report::bench_plot(out, &loaded.case.name, &rows)
+        .map_err(|e| CliError::Failed(e.to_string()))?;
     write(
         "bench.json",
         serde_json::to_string_pretty(&serde_json::json!({
