@@ -103,7 +103,8 @@ enum Command {
         allow_unsafe: bool,
     },
     /// Draw the PNG plots of a finished run folder into DIR/plots (energy and gauge
-    /// histories, debris side views, mass–velocity histogram, FE von Mises fringes).
+    /// histories, debris side views, mass–velocity histogram, FE von Mises fringes), or
+    /// of a `coupler bench` folder (DIR/error_vs_wall_time.png from its bench.json).
     Plots {
         /// Run folder (the --out of `coupler run`).
         dir: std::path::PathBuf,
@@ -115,6 +116,12 @@ enum Command {
 
 /// `coupler plots`: writes DIR/plots/*.png and lists them.
 fn plots(dir: &std::path::Path, case: Option<&std::path::Path>) -> Result<(), CliError> {
+    if dir.join("bench.json").exists() {
+        let path = hvi_coupler::report::redraw_bench(dir)
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+        println!("{}", path.display());
+        return Ok(());
+    }
     let mut options = hvi_plot::RunPlotOptions::default();
     if let Some(case) = case {
         let loaded = hvi_case::load_with(case, None, &[], &LoadOptions { allow_unsafe: true })?;

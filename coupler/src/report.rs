@@ -94,9 +94,40 @@ pub fn add_plots(dir: &Path, case: &LoadedCase) -> Result<Vec<PathBuf>, ReportEr
     Ok(plots)
 }
 
+/// Redraws `error_vs_wall_time.png` of the bench folder `dir` from its `bench.json`.
+pub fn redraw_bench(dir: &Path) -> Result<PathBuf, ReportError> {
+    let path = dir.join("bench.json");
+    let io = |source| ReportError::Io {
+        path: path.clone(),
+        source,
+    };
+    let text = std::fs::read_to_string(&path).map_err(io)?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| io(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
+    let rows: Vec<BenchRow> = serde_json::from_value(v["rows"].clone())
+        .map_err(|e| io(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
+    let case = v["case"].as_str().unwrap_or("bench");
+    let md = dir.join("bench.md");
+    let table = std::fs::read_to_string(&md).unwrap_or_default();
+    if table.contains("(error_vs_wall_time.png)") {
+        draw_bench(dir, case, &rows)
+    } else {
+        bench_plot(dir, case, &rows)
+    }
+}
+
 /// `error_vs_wall_time.png` of a bench: |error| of every metric with a reference
 /// against the wall time of each resolution, and its link in `bench.md`.
 pub fn bench_plot(dir: &Path, case: &str, rows: &[BenchRow]) -> Result<PathBuf, ReportError> {
+    let path = draw_bench(dir, case, rows)?;
+    append(
+        &dir.join("bench.md"),
+        "\n![error against wall time](error_vs_wall_time.png)\n",
+    )?;
+    Ok(path)
+}
+
+fn draw_bench(dir: &Path, case: &str, rows: &[BenchRow]) -> Result<PathBuf, ReportError> {
     let mut names: Vec<&String> = rows.iter().flat_map(|r| r.error_pct.keys()).collect();
     names.sort();
     names.dedup();
@@ -122,10 +153,6 @@ pub fn bench_plot(dir: &Path, case: &str, rows: &[BenchRow]) -> Result<PathBuf, 
             markers: true,
             ..LineChart::default()
         },
-    )?;
-    append(
-        &dir.join("bench.md"),
-        "\n![error against wall time](error_vs_wall_time.png)\n",
     )?;
     Ok(path)
 }
