@@ -70,13 +70,18 @@ pub fn run_coupled(
     for (k, v) in &loaded.case.reference {
         reference.insert(k.clone(), *v);
     }
-    let error_pct: BTreeMap<String, f64> = metrics
-        .iter()
-        .filter_map(|(k, v)| {
-            let r = reference.get(k)?;
-            (*r != 0.0).then(|| (k.clone(), 100.0 * (v - r) / r))
-        })
-        .collect();
+    let signed_errors = |against: &BTreeMap<String, f64>| -> BTreeMap<String, f64> {
+        metrics
+            .iter()
+            .filter_map(|(k, v)| {
+                let r = against.get(k)?;
+                (*r != 0.0).then(|| (k.clone(), 100.0 * (v - r) / r))
+            })
+            .collect()
+    };
+    let error_pct = signed_errors(&reference);
+    let paper = &loaded.case.paper;
+    let error_vs_paper_pct = signed_errors(paper);
     let initial = measured.initial.unwrap_or_default();
     let last = measured.last;
     let e0 = initial.energy();
@@ -125,6 +130,8 @@ pub fn run_coupled(
         "metrics": metrics,
         "reference": reference,
         "error_pct": error_pct,
+        "paper": paper,
+        "error_vs_paper_pct": error_vs_paper_pct,
     });
     output.metrics(&json)?;
     write_report(&spec.out, &json)?;
@@ -229,7 +236,7 @@ fn axis_letter(a: hvi_case::Axis) -> char {
 /// partners' outputs are.
 fn write_report(out: &Path, json: &Value) -> Result<(), CouplerError> {
     let mut s = format!(
-        "# {} ({})\n\ntransport {}, {} steps to {:.3e} s, wall {:.1} s\n\n| metric | value | reference | error % |\n|---|---|---|---|\n",
+        "# {} ({})\n\ntransport {}, {} steps to {:.3e} s, wall {:.1} s\n\n| metric | value | experiment | error % | paper's simulation | error vs paper % |\n|---|---|---|---|---|---|\n",
         json["case"].as_str().unwrap_or(""),
         json["resolution"].as_str().unwrap_or("as written"),
         json["transport"].as_str().unwrap_or(""),
@@ -239,17 +246,25 @@ fn write_report(out: &Path, json: &Value) -> Result<(), CouplerError> {
     );
     if let Some(m) = json["metrics"].as_object() {
         for (k, v) in m {
-            let r = json["reference"][k]
-                .as_f64()
-                .map(|r| format!("{r:.5}"))
-                .unwrap_or_default();
-            let e = json["error_pct"][k]
-                .as_f64()
-                .map(|e| format!("{e:+.2}"))
-                .unwrap_or_default();
+            let cell = |table: &str, signed: bool| {
+                json[table][k]
+                    .as_f64()
+                    .map(|x| {
+                        if signed {
+                            format!("{x:+.2}")
+                        } else {
+                            format!("{x:.5}")
+                        }
+                    })
+                    .unwrap_or_default()
+            };
             s.push_str(&format!(
-                "| {k} | {:.5} | {r} | {e} |\n",
-                v.as_f64().unwrap_or(f64::NAN)
+                "| {k} | {:.5} | {} | {} | {} | {} |\n",
+                v.as_f64().unwrap_or(f64::NAN),
+                cell("reference", false),
+                cell("error_pct", true),
+                cell("paper", false),
+                cell("error_vs_paper_pct", true),
             ));
         }
     }

@@ -177,8 +177,7 @@ impl Measurement {
                     m.clone(),
                     plate(bi),
                     plate(wi),
-                    pi as u16,
-                    bi as u16,
+                    [pi as u16, bi as u16, wi as u16],
                     symmetry_fraction(case, m.axis, centre),
                 );
                 let contact = contact_time(solver, case, pi, bi, m.axis);

@@ -32,6 +32,20 @@ pub struct NeighbourData {
     pub tension: bool,
 }
 
+impl NeighbourData {
+    /// Whether this entry moves faster than `velocity` (m/s) or carries a Cauchy stress
+    /// component beyond `stress` (Pa). An entry at rest and unstressed adds exact zeros
+    /// to every pair sum it enters (relative velocity, σ/ρ², R/ρ² and the approach-only
+    /// viscosity all vanish), which is what lets quiet regions be skipped.
+    pub fn disturbed(&self, velocity: f64, stress: f64) -> bool {
+        let v = &self.velocity;
+        let rho2 = self.density * self.density;
+        v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > velocity * velocity
+            || self.stress_term.iter().any(|&s| (s * rho2).abs() > stress)
+            || (stress == 0.0 && self.tension)
+    }
+}
+
 /// Entries handed to the grid: the first `n_real` are the solver's particles (by index),
 /// ghosts follow. `included[i]` is false for deactivated particles.
 #[derive(Clone, Debug, Default)]
@@ -249,6 +263,55 @@ impl NeighbourGrid {
             })
     }
 
+    /// Marks in `awake` (one flag per cell) every cell within `reach` (m) of a cell that
+    /// holds a [disturbed](NeighbourData::disturbed) entry (beyond the `velocity` and
+    /// `stress` thresholds), ghosts included. A cell
+    /// index differs by at most ⌈reach / cell⌉ + 1 along each axis from any cell within
+    /// `reach`, so the box dilation by that many cells is a safe (over-)cover.
+    pub fn awake_cells(&self, reach: f64, velocity: f64, stress: f64, awake: &mut Vec<bool>) {
+        let [nx, ny, nz] = self.dims;
+        let n_cells = nx * ny * nz;
+        awake.clear();
+        awake.extend((0..n_cells).map(|c| {
+            let range = self.cell_start[c] as usize..self.cell_start[c + 1] as usize;
+            self.sorted_data[range]
+                .iter()
+                .any(|d| d.disturbed(velocity, stress))
+        }));
+        let r = (reach / self.cell_size).ceil() as usize + 1;
+        let strides = [ny * nz, nz, 1];
+        let (mut line, mut distance) = (Vec::new(), Vec::new());
+        for (axis, &n) in self.dims.iter().enumerate() {
+            let stride = strides[axis];
+            for start in 0..n_cells {
+                if (start / stride) % n != 0 {
+                    continue;
+                }
+                line.clear();
+                line.extend((0..n).map(|k| awake[start + k * stride]));
+                // Distance (in cells) to the nearest set cell, from either side.
+                distance.clear();
+                let mut last = None;
+                for (k, &set) in line.iter().enumerate() {
+                    if set {
+                        last = Some(k);
+                    }
+                    distance.push(last.map_or(usize::MAX, |j| k - j));
+                }
+                let mut next = None;
+                for k in (0..n).rev() {
+                    if line[k] {
+                        next = Some(k);
+                    }
+                    if let Some(j) = next {
+                        distance[k] = distance[k].min(j - k);
+                    }
+                    awake[start + k * stride] = distance[k] <= r;
+                }
+            }
+        }
+    }
+
     /// Entry indices of included entries in cell order (for reordering particles).
     pub fn cell_order(&self) -> &[u32] {
         &self.sorted_entry
@@ -274,12 +337,16 @@ const LIST_CHUNK: usize = 1024;
 impl NeighbourList {
     /// Scans, for every included real entry i, the cells within (hᵢ + h_max)·support/2,
     /// `h_max` the largest smoothing length of any entry.
+    ///
+    /// With `awake` (a flag per grid cell, see [`NeighbourGrid::awake_cells`]), entries in
+    /// cells not awake get no neighbours: their pair sums are skipped.
     pub fn build(
         &mut self,
         grid: &NeighbourGrid,
         entries: &Entries,
         support_factor: f64,
         h_max: f64,
+        awake: Option<&[bool]>,
     ) {
         let n = entries.n_real;
         let half_sq = 0.25 * support_factor * support_factor;
@@ -291,7 +358,8 @@ impl NeighbourList {
                 let mut slots = Vec::with_capacity(range.len() * 64);
                 for i in range {
                     let before = slots.len();
-                    if entries.included[i] {
+                    let awake = awake.is_none_or(|a| a[grid.entry_cell[i] as usize]);
+                    if entries.included[i] && awake {
                         let pi = entries.position[i];
                         for run in grid.ball(&pi, 0.5 * support_factor * (pi[3] + h_max)) {
                             for s in run {
@@ -374,7 +442,7 @@ mod tests {
         let mut grid = NeighbourGrid::default();
         grid.build(&entries, h_max);
         let mut list = NeighbourList::default();
-        list.build(&grid, &entries, 2.0, h_max);
+        list.build(&grid, &entries, 2.0, h_max, None);
         for i in 0..entries.position.len() {
             let pi = entries.position[i];
             let near = |q: &[f64; 4]| {

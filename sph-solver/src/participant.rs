@@ -687,6 +687,7 @@ impl Participant for SphParticipant {
             if let Some(taken) = d.taken {
                 report.add_diagnostic("measured_at_s", taken);
             }
+            report.add_diagnostic("quiet_particle_step_share", self.solver.quiet_share());
             report.set_metrics(metrics, d.reference.clone());
             report
                 .write(&dir.join("metrics.json"))

@@ -255,6 +255,7 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
     report.add_diagnostic("time_share_stress_update", times.stress_update / total);
     report.add_diagnostic("time_share_integration", times.integration / total);
     report.add_diagnostic("removed_particles", solver.removed().count as f64);
+    report.add_diagnostic("quiet_particle_step_share", solver.quiet_share());
     report.add_diagnostic(
         "mass_initial_kg",
         solver.particles.mass.iter().sum::<f64>() + solver.removed().mass,

@@ -56,6 +56,10 @@ pub struct Solver {
     entries: Entries,
     grid: NeighbourGrid,
     list: NeighbourList,
+    /// Grid cells near disturbed material (see [`NeighbourGrid::awake_cells`]).
+    awake_cells: Vec<bool>,
+    /// Particle-steps whose pair sums were skipped as quiet.
+    quiet_particle_steps: u64,
     deformation: Vec<DeformationRates>,
     forces: Vec<ForceRates>,
     kinetic_scratch: Vec<f64>,
@@ -242,6 +246,8 @@ impl Solver {
             entries: Entries::default(),
             grid: NeighbourGrid::default(),
             list: NeighbourList::default(),
+            awake_cells: Vec::new(),
+            quiet_particle_steps: 0,
             deformation: Vec::new(),
             forces: Vec::new(),
             kinetic_scratch: Vec::new(),
@@ -302,6 +308,22 @@ impl Solver {
         &self.times
     }
 
+    /// Particle-steps whose neighbour search and pair sums were skipped as quiet
+    /// (`sph.skip_quiet`).
+    pub fn quiet_particle_steps(&self) -> u64 {
+        self.quiet_particle_steps
+    }
+
+    /// [`quiet_particle_steps`](Self::quiet_particle_steps) over all particle-steps run.
+    pub fn quiet_share(&self) -> f64 {
+        let total = self.particles.len() as f64 * self.step as f64;
+        if total > 0.0 {
+            self.quiet_particle_steps as f64 / total
+        } else {
+            0.0
+        }
+    }
+
     pub fn removed(&self) -> &Removed {
         &self.removed
     }
@@ -341,9 +363,26 @@ impl Solver {
         self.grid.build(&self.entries, 0.5 * support);
         let n = self.particles.len();
         let h_max = support / CubicSpline::SUPPORT;
+        // A disturbance reaches a quiet particle in one step through at most two pair
+        // passes: a moving neighbour changes a neighbour's stress in the constitutive
+        // update, whose force then acts on it; two supports cover both.
+        let awake = if self.settings.skip_quiet {
+            let s = &self.settings;
+            let (velocity, stress) = (s.quiet_velocity, s.quiet_stress);
+            self.grid
+                .awake_cells(2.0 * support, velocity, stress, &mut self.awake_cells);
+            Some(self.awake_cells.as_slice())
+        } else {
+            None
+        };
         let (grid, entries, list) = (&self.grid, &self.entries, &mut self.list);
         self.pool
-            .install(|| list.build(grid, entries, CubicSpline::SUPPORT, h_max));
+            .install(|| list.build(grid, entries, CubicSpline::SUPPORT, h_max, awake));
+        if let Some(awake) = awake {
+            self.quiet_particle_steps += (0..n)
+                .filter(|&i| entries.included[i] && !awake[grid.entry_cell[i] as usize])
+                .count() as u64;
+        }
         self.times.neighbour_search += clock.elapsed().as_secs_f64();
 
         let clock = Instant::now();

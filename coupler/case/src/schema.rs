@@ -49,6 +49,10 @@ pub struct Case {
     /// Experimental reference values by metric name (same names as `metrics.json`).
     #[serde(default)]
     pub reference: BTreeMap<String, f64>,
+    /// The reference paper's own simulation results by metric name (REFERENCE.md), for
+    /// the report's second comparison column; empty for most cases.
+    #[serde(default)]
+    pub paper: BTreeMap<String, f64>,
     /// Limits of the stability guards checked every step.
     #[serde(default)]
     pub guards: crate::guards::GuardSettings,
@@ -114,6 +118,19 @@ pub struct SphSettings {
     pub artificial_stress_exponent: f64,
     /// Steps between reorderings of the particle arrays by cell.
     pub reorder_interval: usize,
+    /// Skip the neighbour search and pair sums of quiet particles: those with no
+    /// disturbed particle within two kernel supports, disturbed meaning faster than
+    /// `quiet_velocity` or stressed beyond `quiet_stress` in any component. Explicit SPH
+    /// spreads round-off-sized values two supports a step, far ahead of the physical
+    /// wave, so "exactly at rest" would wake the whole model within a few steps; the
+    /// thresholds say what counts as nothing having arrived yet. Default off.
+    pub skip_quiet: bool,
+    /// Speed below which a particle counts as at rest for `skip_quiet` (m/s; default
+    /// 1e-3). With both thresholds 0 the skip is exact: the results are bitwise the same.
+    pub quiet_velocity: f64,
+    /// Stress magnitude (any Cauchy component) below which a particle counts as
+    /// unstressed for `skip_quiet` (Pa; default 1e3).
+    pub quiet_stress: f64,
     /// Normalisation of the kernel gradient (see [`GradientNormalisation`]).
     pub gradient_normalisation: GradientNormalisation,
     /// Named points whose kernel-weighted stress and velocity go to `gauges.csv`.
@@ -149,6 +166,9 @@ impl Default for SphSettings {
             artificial_stress_epsilon: 0.3,
             artificial_stress_exponent: 4.0,
             reorder_interval: 10,
+            skip_quiet: false,
+            quiet_velocity: 1e-3,
+            quiet_stress: 1e3,
             gradient_normalisation: GradientNormalisation::Lattice,
             gauges: Vec::new(),
         }

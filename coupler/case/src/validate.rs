@@ -190,7 +190,9 @@ fn check_sph(case: &Case, options: &LoadOptions, c: &Checker<'_, '_>) -> Check {
         s.artificial_stress_exponent,
         &key("artificial_stress_exponent"),
         "",
-    )
+    )?;
+    c.non_negative(s.quiet_velocity, &key("quiet_velocity"), " (m/s)")?;
+    c.non_negative(s.quiet_stress, &key("quiet_stress"), " (Pa)")
 }
 
 /// `fem.cfl` within the central-difference limit (the step formula of

@@ -427,6 +427,25 @@ pub fn crater(
         settings.hole_density_threshold,
         settings.slab_half_width,
         symmetry_fraction,
+        None,
+    )
+}
+
+/// [`crater`] from the material of `part` alone.
+pub fn crater_of_part(
+    view: &ParticleView,
+    geometry: &PlateGeometry,
+    settings: &DebrisCloudSettings,
+    symmetry_fraction: f64,
+    part: u16,
+) -> CraterMetrics {
+    crater_with(
+        view,
+        geometry,
+        settings.hole_density_threshold,
+        settings.slab_half_width,
+        symmetry_fraction,
+        Some(part),
     )
 }
 
@@ -436,6 +455,7 @@ fn crater_with(
     threshold: f64,
     slab_half_width: f64,
     fraction: f64,
+    part: Option<u16>,
 ) -> CraterMetrics {
     let w = g.spacing;
     let thickness = g.thickness();
@@ -463,7 +483,8 @@ fn crater_with(
         .filter_map(|i| {
             let x = view.position[i];
             let (u, v, m) = (x[p0] - g.center[0], x[p1] - g.center[1], view.mass[i]);
-            ((x[a] - mid).abs() <= half && u.is_finite() && v.is_finite() && m.is_finite())
+            let own = part.is_none_or(|p| view.part[i] == p);
+            (own && (x[a] - mid).abs() <= half && u.is_finite() && v.is_finite() && m.is_finite())
                 .then_some((u, v, m))
         })
         .collect();
@@ -628,7 +649,7 @@ pub fn sensitivity(
     );
 
     let crater_map = |threshold: f64, slab: f64| {
-        let c = crater_with(view, geometry, threshold, slab, symmetry_fraction);
+        let c = crater_with(view, geometry, threshold, slab, symmetry_fraction, None);
         [
             ("crater_diameter_mm", c.diameter_mm),
             ("crater_equivalent_diameter_mm", c.equivalent_diameter_mm),

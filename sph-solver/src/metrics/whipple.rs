@@ -1,9 +1,11 @@
 //! Whipple-shield metrics (REFERENCE.md, case 2): a sphere perforates a thin bumper,
 //! its debris cloud crosses the gap and strikes a rear wall.
 //!
-//! - Holes: [`crater`] in each plate's original slab, `bumper_hole_*` and
+//! - Holes: [`crater_of_part`] in each plate's original slab, `bumper_hole_*` and
 //!   `rear_wall_hole_*` (diameter where the areal density reaches the threshold of the
-//!   undisturbed plate's, equivalent diameter of the open area, largest extent).
+//!   undisturbed plate's, equivalent diameter of the open area, largest extent), from
+//!   the plate's own material only: slow debris is still crossing the rear wall's slab
+//!   when the run ends, and would otherwise close the hole it passes through.
 //! - Primary cloud: the material between the bumper's rear face and the rear wall's
 //!   front face, at the last frame before its front (the `1 − tail_fraction` axial
 //!   mass quantile) reaches the rear wall: `primary_mass_fraction_above_90pct_velocity`
@@ -22,7 +24,7 @@ use std::collections::BTreeMap;
 use hvi_case::{DebrisCloudSettings, WhippleSettings};
 use serde::{Deserialize, Serialize};
 
-use super::debris::{CraterMetrics, FAST_VELOCITY_FRACTION, PlateGeometry, crater};
+use super::debris::{CraterMetrics, FAST_VELOCITY_FRACTION, PlateGeometry, crater_of_part};
 use super::weighted_quantile;
 use crate::ParticleView;
 
@@ -52,6 +54,7 @@ pub struct WhippleTracker {
     rear_wall: PlateGeometry,
     projectile_part: u16,
     bumper_part: u16,
+    rear_wall_part: u16,
     symmetry_fraction: f64,
     holes: Vec<HoleSample>,
     primary: Option<PrimaryCloud>,
@@ -78,8 +81,7 @@ impl WhippleTracker {
         settings: WhippleSettings,
         bumper: PlateGeometry,
         rear_wall: PlateGeometry,
-        projectile_part: u16,
-        bumper_part: u16,
+        [projectile_part, bumper_part, rear_wall_part]: [u16; 3],
         symmetry_fraction: f64,
     ) -> Self {
         Self {
@@ -88,6 +90,7 @@ impl WhippleTracker {
             rear_wall,
             projectile_part,
             bumper_part,
+            rear_wall_part,
             symmetry_fraction,
             holes: Vec::new(),
             primary: None,
@@ -117,8 +120,8 @@ impl WhippleTracker {
         let f = self.symmetry_fraction;
         self.holes.push(HoleSample {
             time_s: view.time,
-            bumper: crater(view, &self.bumper, &c, f),
-            rear_wall: crater(view, &self.rear_wall, &c, f),
+            bumper: crater_of_part(view, &self.bumper, &c, f, self.bumper_part),
+            rear_wall: crater_of_part(view, &self.rear_wall, &c, f, self.rear_wall_part),
         });
         let a = self.settings.axis.index();
         let (gap_start, wall) = (self.bumper.rear_face, self.rear_wall.front_face);
@@ -261,7 +264,13 @@ mod tests {
             slab_half_width: 1.0,
             hole_growth_tolerance: 0.02,
         };
-        WhippleTracker::new(settings, plate(0.0, 8e-4), plate(60e-3, 60.8e-3), 0, 1, 1.0)
+        WhippleTracker::new(
+            settings,
+            plate(0.0, 8e-4),
+            plate(60e-3, 60.8e-3),
+            [0, 1, 2],
+            1.0,
+        )
     }
 
     #[test]
@@ -286,5 +295,29 @@ mod tests {
         let m = t.to_map();
         assert_eq!(m["primary_mass_fraction_above_90pct_velocity"], 0.25);
         assert_eq!(m["secondary_mass_fraction_above_90pct_velocity"], 1.0);
+    }
+
+    #[test]
+    fn debris_crossing_the_rear_wall_does_not_close_its_hole() {
+        let mut t = tracker();
+        let mut p = Particles::default();
+        let (dx, hole) = (2e-4, 5e-3);
+        let cell_mass = 2700.0 * 8e-4 * dx * dx;
+        for ix in -75..75 {
+            for iy in -75..75 {
+                let (x, y) = ((ix as f64 + 0.5) * dx, (iy as f64 + 0.5) * dx);
+                let z = 60.4e-3;
+                if x.hypot(y) >= hole {
+                    p.push(2, [x, y, z], [0.0; 3], cell_mass, dx);
+                } else {
+                    // Slow bumper debris passing through the hole, as dense as the wall.
+                    p.push(1, [x, y, z], [0.0, 0.0, 2000.0], cell_mass, dx);
+                }
+            }
+        }
+        p.time = 30e-6;
+        t.record(&p.view());
+        let d = t.to_map()["rear_wall_hole_diameter_mm"];
+        assert!((d - 10.0).abs() <= 2.0 * dx * 1e3, "{d} mm");
     }
 }

@@ -82,6 +82,8 @@ pub struct SolverState {
     /// The guards' first-step references (energy, step, speed bound), so a restored run
     /// checks against the same ones as the uninterrupted run.
     guards: crate::guards::Guards,
+    /// Particle-steps skipped as quiet so far (a diagnostic that a restart continues).
+    quiet_particle_steps: u64,
 }
 
 impl Solver {
@@ -146,6 +148,7 @@ impl Solver {
             dt_prev: self.dt_prev,
             removed: self.removed,
             guards: self.guards.clone(),
+            quiet_particle_steps: self.quiet_particle_steps,
         }
     }
 
@@ -159,6 +162,7 @@ impl Solver {
         self.dt_prev = state.dt_prev;
         self.removed = state.removed;
         self.guards = state.guards.clone();
+        self.quiet_particle_steps = state.quiet_particle_steps;
         self.prepared = false;
     }
 }
