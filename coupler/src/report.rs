@@ -46,8 +46,14 @@ fn upper_face(shape: &Shape, k: usize) -> Option<f64> {
 /// Plot options from the case: part names, axis, debris plane, impact speed.
 pub fn options(case: &LoadedCase) -> RunPlotOptions {
     let c = &case.case;
+    // The case, not the folder: a restarted run then draws the same plots.
+    let label = match &case.resolution {
+        Some(r) => format!("{} ({r})", c.name),
+        None => c.name.clone(),
+    };
     let mut o = RunPlotOptions {
         part_names: c.parts.iter().map(|p| p.name.clone()).collect(),
+        label: Some(label),
         ..RunPlotOptions::default()
     };
     let (axis, projectile, plate) = match &c.metrics {

@@ -55,6 +55,9 @@ pub struct RunPlotOptions {
     pub fe_view: Option<Axis>,
     /// Image size. Default 1200 × 800 px.
     pub size: Size,
+    /// What the titles call the run (e.g. `whipple-7.1 (coarse)`). Default `None`: the
+    /// run folder's name.
+    pub label: Option<String>,
 }
 
 impl Default for RunPlotOptions {
@@ -68,6 +71,7 @@ impl Default for RunPlotOptions {
             part_names: Vec::new(),
             fe_view: None,
             size: Size::default(),
+            label: None,
         }
     }
 }
@@ -100,11 +104,14 @@ pub fn plots_for_run(dir: &Path, options: &RunPlotOptions) -> Result<Vec<PathBuf
     }
     let out = dir.join("plots");
     std::fs::create_dir_all(&out).map_err(|e| PlotError::io(&out, e))?;
-    let run = dir
-        .canonicalize()
-        .ok()
-        .and_then(|d| d.file_name().map(|n| format!(" — {}", n.to_string_lossy())))
-        .unwrap_or_default();
+    let run = match &options.label {
+        Some(label) => format!(" — {label}"),
+        None => dir
+            .canonicalize()
+            .ok()
+            .and_then(|d| d.file_name().map(|n| format!(" — {}", n.to_string_lossy())))
+            .unwrap_or_default(),
+    };
     let mut written = Vec::new();
     let history = dir.join("history.csv");
     if history.is_file() {
