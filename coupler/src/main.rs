@@ -117,8 +117,8 @@ enum Command {
 /// `coupler plots`: writes DIR/plots/*.png and lists them.
 fn plots(dir: &std::path::Path, case: Option<&std::path::Path>) -> Result<(), CliError> {
     if dir.join("bench.json").exists() {
-        let path = hvi_coupler::report::redraw_bench(dir)
-            .map_err(|e| CliError::Failed(e.to_string()))?;
+        let path =
+            hvi_coupler::report::redraw_bench(dir).map_err(|e| CliError::Failed(e.to_string()))?;
         println!("{}", path.display());
         return Ok(());
     }

@@ -216,6 +216,7 @@ impl Participant for MockWall {
                 momentum: self.impulse,
                 ..Summary::default()
             },
+            particles: Vec::new(),
         })
     }
 
@@ -388,6 +389,7 @@ impl Participant for MockLoads {
                 removed: -until_now,
                 ..Summary::default()
             },
+            particles: Vec::new(),
         })
     }
 

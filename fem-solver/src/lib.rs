@@ -30,6 +30,7 @@ mod element_update;
 pub mod error;
 pub mod guards;
 pub mod hex8;
+pub mod hybrid;
 pub mod mesh;
 pub mod metrics;
 pub mod model;

@@ -49,7 +49,7 @@ impl Output {
         let mut history = create(&path)?;
         writeln!(
             history,
-            "t_s,dt_s,kinetic_j,internal_j,hourglass_j,eroded_j,external_work_j,total_j,energy_error_j,momentum_x,momentum_y,momentum_z,eroded_elements"
+            "t_s,dt_s,kinetic_j,internal_j,hourglass_j,eroded_j,external_work_j,total_j,energy_error_j,momentum_x,momentum_y,momentum_z,eroded_elements,converted_j"
         )
         .map_err(|e| FemError::io(&path, e))?;
         let gauges = if solver.gauges().is_empty() {
@@ -140,7 +140,7 @@ impl Output {
         let total = s.total();
         writeln!(
             self.history,
-            "{:.9e},{:.6e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.9e},{:.9e},{:.9e},{}",
+            "{:.9e},{:.6e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.9e},{:.9e},{:.9e},{},{:.9e}",
             s.time,
             dt,
             s.kinetic,
@@ -153,7 +153,8 @@ impl Output {
             s.momentum[0],
             s.momentum[1],
             s.momentum[2],
-            eroded
+            eroded,
+            s.converted
         )
         .map_err(|e| FemError::io(&self.dir.join("history.csv"), e))
     }

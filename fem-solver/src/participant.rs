@@ -3,6 +3,9 @@
 //! the slave mass carried by its nodes, and answers each step with its new nodal
 //! kinematics.
 //!
+//! Elements of a hybrid part that erode during a step come back in `Advanced` as the
+//! particles they turned into ([`crate::hybrid`]); the coupler hands them to the SPH side.
+//!
 //! Outputs (with an output folder): `history.csv`, `gauges.csv`, the `fem.pvd` series
 //! and, at `finalise`, `metrics.json`, opened at the first `prepare` (with the frame of
 //! t = 0) or continued by `restore`. `checkpoint(dir)` writes `dir/checkpoint.bin`
@@ -16,10 +19,12 @@ use hvi_case::LoadedCase;
 use hvi_case::coupling::{Interface, MockPartner};
 use hvi_protocol::checkpoint::{self, FILE_NAME, Header};
 use hvi_protocol::{
-    Advanced, InterfaceDescription, Participant, ParticipantError, Record, Report, Role, Summary,
+    Advanced, InterfaceDescription, NewParticle, Participant, ParticipantError, Record, Report,
+    Role, Summary,
 };
 use serde::{Deserialize, Serialize};
 
+use crate::hybrid::ElementParticle;
 use crate::metrics::Recorder;
 use crate::output::{Output, OutputMark};
 use crate::solver::{FemCheckpoint, FemSolver};
@@ -217,7 +222,7 @@ impl FemParticipant {
             kinetic: s.kinetic,
             internal: s.internal,
             hourglass: s.hourglass,
-            removed: s.eroded,
+            removed: s.eroded + s.converted,
             momentum,
             mass,
             active: (self.solver.element_count() - self.solver.eroded_count()) as u64,
@@ -296,9 +301,16 @@ impl Participant for FemParticipant {
             r.observe(&self.solver, dt);
         }
         self.write_outputs(dt).map_err(Self::fail)?;
+        let particles = self
+            .solver
+            .take_emitted()
+            .iter()
+            .map(new_particle)
+            .collect();
         Ok(Advanced {
             records: self.nodes.iter().map(|&n| self.node_record(n)).collect(),
             summary: self.summary(),
+            particles,
         })
     }
 
@@ -374,6 +386,25 @@ impl Participant for FemParticipant {
     }
 }
 
+/// The protocol form of a hybrid element's particle.
+fn new_particle(p: &ElementParticle) -> NewParticle {
+    NewParticle {
+        part: p.sph_part as u64,
+        mass: p.mass,
+        position: p.position,
+        velocity: p.velocity,
+        internal_energy: p.internal_energy,
+        density: p.density,
+        smoothing_length: p.smoothing_length,
+        deviatoric: p.point.deviatoric,
+        plastic_strain: p.point.plastic_strain,
+        temperature: p.point.temperature,
+        pressure: p.pressure,
+        sound_speed: p.sound_speed,
+        failed: p.point.failed,
+    }
+}
+
 /// Whether `a` and `b` are the same existing folder.
 fn same_folder(a: &Path, b: &Path) -> bool {
     match (a.canonicalize(), b.canonicalize()) {
@@ -400,9 +431,11 @@ fn metrics_json(
             "internal_j": last.internal,
             "hourglass_j": last.hourglass,
             "eroded_j": last.eroded,
+            "converted_j": last.converted,
             "external_work_j": last.external_work,
         },
         "eroded_elements": solver.eroded_count(),
+        "converted_elements": solver.converted_count(),
         "metrics": values.metrics,
         "reference": values.reference,
         "error_pct": values.error_pct(),

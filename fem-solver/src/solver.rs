@@ -30,6 +30,12 @@
 //! (trapezoidal work of f_ext plus the rigid wall's work). `total = kinetic + internal +
 //! hourglass + eroded` and `total − external_work` stays at its initial value.
 //!
+//! An eroding element of a hybrid part becomes an SPH particle instead ([`crate::hybrid`]):
+//! its mass leaves its nodes (a node left without mass, all its elements converted, is
+//! inactive: it coasts at its last velocity and takes no force), its internal energy
+//! leaves with the particle, and its hourglass energy and the kinetic energy lost by
+//! averaging its nodes' velocities go to the *converted* account, which `total` includes.
+//!
 //! # Threads
 //!
 //! Element results go into a per-element force buffer and are gathered at each node
@@ -44,6 +50,7 @@ use crate::element_update::{Clock, ElementState, Laps, NoClock, Phase, at_rest, 
 use crate::error::FemError;
 use crate::guards::{self, DtFloor};
 use crate::hex8::{self, Gradient};
+use crate::hybrid::{self, ElementAtErosion, ElementParticle};
 use crate::mesh::{DofMask, Mesh};
 use crate::model;
 pub use crate::state::{EnergyState, GaugePoint, SolverPart, StepTimes};
@@ -100,12 +107,14 @@ pub(crate) struct Kernel {
 }
 
 /// What one chunk of the element loop reports.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 struct ElementSums {
     internal: f64,
     hourglass: f64,
     eroded_energy: f64,
     eroded_count: usize,
+    /// Elements of hybrid parts that eroded in this step (ascending).
+    converting: Vec<usize>,
     dt_min: f64,
     /// First element that inverted: (index, volume).
     inverted: Option<(usize, f64)>,
@@ -153,6 +162,17 @@ pub struct FemSolver {
     hourglass: f64,
     eroded_energy: f64,
     eroded_count: usize,
+    /// Per part: the SPH part (case `parts` index) its elements turn into when they
+    /// erode, for a hybrid part.
+    hybrid: Vec<Option<usize>>,
+    /// SPH h/dx of the particles that hybrid elements become.
+    h_factor: f64,
+    /// Converted account (J): hourglass energy of the converted elements and the kinetic
+    /// energy their conversion averaged away.
+    converted_energy: f64,
+    converted_count: usize,
+    /// Particles of the elements converted in the last step, until taken.
+    emitted: Vec<ElementParticle>,
     external_work: f64,
     last_state: Option<EnergyState>,
     /// Time-step guard: the floor relative to the first stable step.
@@ -175,8 +195,8 @@ pub struct FemCheckpoint {
     f_ext: Vec<[f64; 3]>,
     f_ext_prev: Vec<[f64; 3]>,
     el: Elements,
-    scalars: [f64; 7],
-    counts: [u64; 2],
+    scalars: [f64; 8],
+    counts: [u64; 3],
     last_state: Option<EnergyState>,
 }
 
@@ -198,13 +218,19 @@ impl FemSolver {
                 self.hourglass,
                 self.eroded_energy,
                 self.external_work,
+                self.converted_energy,
             ],
-            counts: [self.steps, self.eroded_count as u64],
+            counts: [
+                self.steps,
+                self.eroded_count as u64,
+                self.converted_count as u64,
+            ],
             last_state: self.last_state,
         }
     }
 
-    /// Returns to `c`, a checkpoint of this model.
+    /// Returns to `c`, a checkpoint of this model. The nodal masses follow from its
+    /// converted elements ([`node_mass`](Self::node_mass)).
     pub fn restore(&mut self, c: &FemCheckpoint) {
         self.x.clone_from(&c.x);
         self.v.clone_from(&c.v);
@@ -220,10 +246,69 @@ impl FemSolver {
             self.hourglass,
             self.eroded_energy,
             self.external_work,
+            self.converted_energy,
         ] = c.scalars;
         self.steps = c.counts[0];
         self.eroded_count = c.counts[1] as usize;
+        self.converted_count = c.counts[2] as usize;
         self.last_state = c.last_state;
+        self.emitted.clear();
+        for n in 0..self.mass.len() {
+            self.mass[n] = self.node_mass(n);
+        }
+    }
+
+    /// Whether element `e` turned into a particle (eroded in a hybrid part).
+    fn converted(&self, e: usize) -> bool {
+        self.el.eroded[e] && self.hybrid[self.el.part[e] as usize].is_some()
+    }
+
+    /// Lumped mass of node `n`: m_e/8 of each incident element that did not turn into a
+    /// particle, summed in element order (the order of the initial lumping, so an
+    /// unconverted model gets bitwise its initial masses); exactly 0 when every incident
+    /// element converted.
+    fn node_mass(&self, n: usize) -> f64 {
+        let start = self.incidence_start[n] as usize;
+        let end = self.incidence_start[n + 1] as usize;
+        let mut m = 0.0;
+        for &k in &self.incidence[start..end] {
+            let e = k as usize / 8;
+            if !self.converted(e) {
+                m += self.el.mass[e] / 8.0;
+            }
+        }
+        m
+    }
+
+    /// Turns the eroded hybrid element `e` (already marked eroded) into its particle at
+    /// the current state (x^{n+1}, v^{n+½}): removes its mass from its nodes and books
+    /// its hourglass energy and the averaged-away kinetic energy as converted
+    /// ([`crate::hybrid`]).
+    fn convert_element(&mut self, e: usize) {
+        let Some(sph_part) = self.hybrid[self.el.part[e] as usize] else {
+            return;
+        };
+        let conn = self.el.conn[e];
+        let state = ElementAtErosion {
+            element: e,
+            sph_part,
+            mass: self.el.mass[e],
+            volume: self.el.volume[e],
+            energy: self.el.energy[e],
+            point: &self.el.point[e],
+            pressure: self.el.pressure[e],
+            sound_speed: self.el.sound_speed[e],
+            positions: conn.map(|n| self.x[n as usize]),
+            velocities: conn.map(|n| self.v[n as usize]),
+        };
+        let (particle, lost_kinetic) = hybrid::convert(&state, self.h_factor);
+        self.converted_energy += lost_kinetic + self.el.hourglass_energy[e];
+        self.converted_count += 1;
+        self.emitted.push(particle);
+        for n in conn {
+            let n = n as usize;
+            self.mass[n] = self.node_mass(n);
+        }
     }
 
     /// Builds the model of `loaded.case.fem` (meshes, masses, initial velocities,
@@ -457,6 +542,9 @@ impl FemSolver {
             })
             .collect();
 
+        let hybrid = (0..fem.parts.len())
+            .map(|k| fem.hybrid_target(&loaded.case.parts, k))
+            .collect();
         let kernel = Kernel {
             hourglass_form: fem.hourglass.form,
             hourglass_coefficient: fem.hourglass.coefficient,
@@ -503,6 +591,11 @@ impl FemSolver {
             hourglass: 0.0,
             eroded_energy: 0.0,
             eroded_count: 0,
+            hybrid,
+            h_factor: loaded.case.sph.h_factor,
+            converted_energy: 0.0,
+            converted_count: 0,
+            emitted: Vec::new(),
             external_work: 0.0,
             last_state: None,
             x,
@@ -607,6 +700,13 @@ impl FemSolver {
                             }
                         }
                         let m = mass[n] + added[n];
+                        if m == 0.0 {
+                            // Inactive (every element converted): coasts, no force.
+                            for i in 0..3 {
+                                x[i] += dt * v[i];
+                            }
+                            continue;
+                        }
                         let v_old = *v;
                         let mut v_new = [0.0; 3];
                         for i in 0..3 {
@@ -663,6 +763,7 @@ impl FemSolver {
             internal: self.internal,
             hourglass: self.hourglass,
             eroded: self.eroded_energy,
+            converted: self.converted_energy,
             external_work: self.external_work,
             momentum: [total[3], total[4], total[5]],
         }
@@ -677,6 +778,7 @@ impl FemSolver {
         let conn = &el.conn;
         let part = &el.part;
         let emass = &el.mass;
+        let hybrid = &self.hybrid;
         let sums: Vec<(ElementSums, C)> = self.pool.install(|| {
             (
                 el.volume.par_chunks_mut(ELEMENT_CHUNK),
@@ -747,8 +849,14 @@ impl FemSolver {
                             er[j] = true;
                             fo[j] = [[0.0; 3]; 8];
                             edt[j] = f64::INFINITY;
-                            sums.eroded_energy += emass[e] * en[j] + hge[j];
                             sums.eroded_count += 1;
+                            if hybrid[part[e] as usize].is_some() {
+                                // Internal energy leaves with the particle, the rest
+                                // is booked by `convert_element`.
+                                sums.converting.push(e);
+                            } else {
+                                sums.eroded_energy += emass[e] * en[j] + hge[j];
+                            }
                         } else {
                             sums.internal += emass[e] * en[j];
                             sums.hourglass += hge[j];
@@ -772,6 +880,11 @@ impl FemSolver {
             self.eroded_energy += s.eroded_energy;
             self.eroded_count += s.eroded_count;
             dt_min = dt_min.min(s.dt_min);
+        }
+        for s in &sums {
+            for &e in &s.converting {
+                self.convert_element(e);
+            }
         }
         self.internal = internal;
         self.hourglass = hourglass;

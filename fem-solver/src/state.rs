@@ -19,15 +19,18 @@ pub struct EnergyState {
     pub internal: f64,
     pub hourglass: f64,
     pub eroded: f64,
+    /// Converted account of the hybrid zone (see [`crate::hybrid`]).
+    #[serde(default)]
+    pub converted: f64,
     /// Work done on the model by external nodal forces and the rigid wall.
     pub external_work: f64,
     pub momentum: [f64; 3],
 }
 
 impl EnergyState {
-    /// kinetic + internal + hourglass + eroded (J).
+    /// kinetic + internal + hourglass + eroded + converted (J).
     pub fn total(&self) -> f64 {
-        self.kinetic + self.internal + self.hourglass + self.eroded
+        self.kinetic + self.internal + self.hourglass + self.eroded + self.converted
     }
 
     /// total − external work (J): constant in an exact solution.

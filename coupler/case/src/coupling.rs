@@ -15,6 +15,19 @@ pub enum Interface {
     Penalty(PenaltyInterface),
 }
 
+/// Whether particles of the SPH part `part` (a `[[parts]]` name) meet structure faces in
+/// penalty contact: some non-bonded penalty interface lists it in `sph_parts` or lists
+/// none (every part). The particles that the hybrid zone adds to such a part become
+/// contact candidates of the coupled run.
+pub fn in_contact(interfaces: &[Interface], part: &str) -> bool {
+    interfaces.iter().any(|i| match i {
+        Interface::Penalty(p) if !p.bonded => {
+            p.sph_parts.is_empty() || p.sph_parts.iter().any(|n| n == part)
+        }
+        _ => false,
+    })
+}
+
 /// Tied interface between the particles of `sph_part` inside `slaves` and the faces of
 /// the FE segment set `fe_segments`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -27,6 +27,21 @@
 //! point = [0.0, 0.0, 12.7e-3]
 //! ```
 //!
+//! A hybrid part (the hybrid zone of DESIGN.md, Coupling) replaces each element that
+//! erodes by an SPH particle of the part `hybrid_part`; it needs erosion and SPH parts:
+//!
+//! ```toml
+//! [fem.erosion]
+//! plastic_strain = 0.5
+//!
+//! [[fem.parts]]
+//! name = "plate"
+//! material = "Al6061-T6"
+//! hybrid = true
+//! hybrid_part = "plate-debris"   # default: the first SPH part of the same material
+//! mesh = { type = "box", min = [0.0, 0.0, 0.0], max = [1e-2, 1e-2, 1e-3], elements = [10, 10, 1] }
+//! ```
+//!
 //! SI units throughout. Node-set names: a generated part `P` names its outer faces
 //! `P.xmin`, `P.xmax`, `P.ymin`, `P.ymax`, `P.zmin`, `P.zmax` (box), `P.base`, `P.top`,
 //! `P.mantle` (cylinder) and the rim of a rectangular opening `P.opening`; the same names
@@ -84,6 +99,29 @@ pub struct FemPart {
     /// the nodes.
     #[serde(default)]
     pub velocity_pulse: Option<VelocityPulse>,
+    /// Hybrid zone (`hybrid = true`): an element of this part that erodes is not lost
+    /// but replaced by one SPH particle at its centroid that carries its mass, momentum,
+    /// internal energy, stress state and plastic strain. Needs `[fem.erosion]` and SPH
+    /// parts in the case; the particles join `hybrid_part`.
+    #[serde(default)]
+    pub hybrid: bool,
+    /// Hybrid parts only: the SPH part (`[[parts]]` name) the particles join; default
+    /// the first SPH part of the same material.
+    #[serde(default)]
+    pub hybrid_part: Option<String>,
+}
+
+impl FemModel {
+    /// The SPH part (index into the case's `parts`) that the particles of the hybrid FE
+    /// part `fem_part` join: its `hybrid_part`, or the first SPH part of its material;
+    /// `None` for a part that is not hybrid or has no such SPH part.
+    pub fn hybrid_target(&self, sph_parts: &[crate::Part], fem_part: usize) -> Option<usize> {
+        let p = self.parts.get(fem_part).filter(|p| p.hybrid)?;
+        match &p.hybrid_part {
+            Some(name) => sph_parts.iter().position(|s| &s.name == name),
+            None => sph_parts.iter().position(|s| s.material == p.material),
+        }
+    }
 }
 
 /// Where a part's mesh comes from.
@@ -207,7 +245,8 @@ impl Default for BulkViscositySettings {
 }
 
 /// When an element is deleted. Its mass stays on its nodes; its internal and hourglass
-/// energy move to the eroded-energy account.
+/// energy move to the eroded-energy account. An element of a `hybrid` part becomes an
+/// SPH particle instead (see [`FemPart::hybrid`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ErosionSettings {

@@ -23,7 +23,9 @@ pub struct Case {
     pub sph: SphSettings,
     #[serde(default)]
     pub parts: Vec<Part>,
-    /// FE model (meshes, parts, constraints, gauges); absent for SPH-only cases.
+    /// FE model (meshes, parts, constraints, gauges); absent for SPH-only cases. An FE
+    /// part with `hybrid = true` (and `[fem.erosion]`) turns its eroding elements into
+    /// SPH particles of `hybrid_part` (see [`crate::fem::FemPart::hybrid`]).
     #[serde(default)]
     pub fem: Option<crate::fem::FemModel>,
     /// Symmetry planes (mirrored ghost particles).

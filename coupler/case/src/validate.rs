@@ -442,7 +442,82 @@ fn check_metrics(case: &Case, c: &Checker<'_, '_>) -> Check {
             named("SPH part", &sph_parts, "projectile", &m.projectile)?
         }
     }
-    check_interfaces(case, c, &sph_parts)
+    check_interfaces(case, c, &sph_parts)?;
+    check_hybrid(case, c, &sph_parts)
+}
+
+/// Hybrid FE parts ([`crate::fem::FemPart::hybrid`]): erosion configured, an SPH part to
+/// join, and no tied or bonded interface on their faces (a slave is never released from
+/// a face whose element turned into a particle).
+fn check_hybrid(case: &Case, c: &Checker<'_, '_>, sph_parts: &[&str]) -> Check {
+    use crate::coupling::Interface;
+    let Some(fem) = &case.fem else {
+        return Ok(());
+    };
+    for (k, p) in fem.parts.iter().enumerate() {
+        let base = KeyPath::default().k("fem").k("parts").i(k);
+        if !p.hybrid {
+            c.ensure(p.hybrid_part.is_none(), &base.k("hybrid_part"), || {
+                "only a `hybrid = true` part takes a `hybrid_part`".to_owned()
+            })?;
+            continue;
+        }
+        let erodes = fem
+            .erosion
+            .as_ref()
+            .is_some_and(|e| e.plastic_strain.is_some() || e.on_spall);
+        c.ensure(erodes, &base.k("hybrid"), || {
+            "a hybrid part needs element erosion: set `fem.erosion.plastic_strain` or \
+             `fem.erosion.on_spall`"
+                .to_owned()
+        })?;
+        c.ensure(!sph_parts.is_empty(), &base.k("hybrid"), || {
+            "a hybrid part needs an SPH side: the case has no `[[parts]]`".to_owned()
+        })?;
+        match &p.hybrid_part {
+            Some(name) => c.ensure(
+                sph_parts.contains(&name.as_str()),
+                &base.k("hybrid_part"),
+                || {
+                    format!(
+                        "no SPH part named `{name}`; SPH parts: {}",
+                        sph_parts.join(", ")
+                    )
+                },
+            )?,
+            None => c.ensure(
+                case.parts.iter().any(|s| s.material == p.material),
+                &base.k("hybrid"),
+                || {
+                    format!(
+                        "no SPH part of material `{}` to take the particles; name one \
+                         with `hybrid_part`",
+                        p.material
+                    )
+                },
+            )?,
+        }
+        let prefix = format!("{}.", p.name);
+        for (i, interface) in case.interfaces.iter().enumerate() {
+            let tied_to = match interface {
+                Interface::Tied(t) => Some(&t.fe_segments),
+                Interface::Penalty(q) if q.bonded => Some(&q.fe_segments),
+                Interface::Penalty(_) => None,
+            };
+            if let Some(set) = tied_to.filter(|s| s.starts_with(&prefix)) {
+                return c.fail(
+                    &KeyPath::default().k("interfaces").i(i).k("fe_segments"),
+                    &format!(
+                        "`{set}` lies on the hybrid part `{}`: slaves tied to faces of \
+                         elements that turn into particles are not released, so tied and \
+                         bonded interfaces cannot use a hybrid part",
+                        p.name
+                    ),
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 fn check_interfaces(case: &Case, c: &Checker<'_, '_>, sph_parts: &[&str]) -> Check {

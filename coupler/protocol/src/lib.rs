@@ -39,8 +39,9 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this protocol; a partner of another version is refused at the handshake.
 /// Version 3: `Checkpoint` and `Restore` name a folder in their text; `Summary` carries
-/// the mass.
-pub const PROTOCOL_VERSION: u32 = 3;
+/// the mass. Version 4: `Advanced` from the structure and `Advance` to the particles
+/// carry the particles of the hybrid zone ([`Header::particles`], [`NewParticle`]).
+pub const PROTOCOL_VERSION: u32 = 4;
 
 /// Bytes of free text in a header (error messages, partner names, checkpoint folders).
 pub const TEXT_LEN: usize = 512;
@@ -142,6 +143,10 @@ pub struct Header {
     /// `Interface` from a structure: how many face groups follow the corners (one
     /// record each, `id` = its number of faces); zero otherwise.
     pub face_groups: u64,
+    /// `Advanced` from a structure, `Advance` to the particles: how many particles of the
+    /// hybrid zone follow the records ([`NewParticle`], two records each, at the end);
+    /// zero otherwise.
+    pub particles: u64,
     /// 0: ok; otherwise the message is a failure and `text` says why.
     pub status: u32,
     /// [`Role`] code of the sender (participants) or 0 (master).
@@ -167,6 +172,7 @@ impl Header {
             count: 0,
             face_corners: 0,
             face_groups: 0,
+            particles: 0,
             status: 0,
             role: 0,
             compute_s: 0.0,
@@ -365,6 +371,113 @@ pub struct Advanced {
     pub records: Vec<Record>,
     /// Energies and momentum after the step.
     pub summary: Summary,
+    /// Structure: the particles its hybrid elements turned into during the step (the
+    /// coupler hands them to the particles); empty for particles.
+    pub particles: Vec<NewParticle>,
+}
+
+/// A particle of the hybrid zone: the state of an FE element at t^{n+1} when it eroded,
+/// which the particle participant adds to its SPH part `part` (DESIGN.md, Coupling).
+/// Velocity at the half step n + ½ like every other record.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NewParticle {
+    /// Index of the SPH part (the case's `[[parts]]`) the particle joins.
+    pub part: u64,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Position x^{n+1} (m).
+    pub position: [f64; 3],
+    /// Velocity v^{n+½} (m/s).
+    pub velocity: [f64; 3],
+    /// Specific internal energy (J/kg).
+    pub internal_energy: f64,
+    /// Density (kg/m³).
+    pub density: f64,
+    /// Smoothing length (m).
+    pub smoothing_length: f64,
+    /// Deviatoric Cauchy stress (Pa): xx, yy, zz, xy, yz, zx.
+    pub deviatoric: [f64; 6],
+    /// Effective plastic strain (–).
+    pub plastic_strain: f64,
+    /// Temperature (K).
+    pub temperature: f64,
+    /// Pressure (Pa).
+    pub pressure: f64,
+    /// Longitudinal wave speed (m/s).
+    pub sound_speed: f64,
+    /// Spalled (failed in tension).
+    pub failed: bool,
+}
+
+impl NewParticle {
+    /// The two records the particle travels as: (part, mass, position, velocity,
+    /// [e, ρ, h]) and (failed, ε̄p, S[0..3], S[3..6], [T, p, c]).
+    pub fn to_records(&self) -> [Record; 2] {
+        let s = &self.deviatoric;
+        [
+            Record {
+                id: self.part,
+                mass: self.mass,
+                position: self.position,
+                velocity: self.velocity,
+                force: [self.internal_energy, self.density, self.smoothing_length],
+            },
+            Record {
+                id: u64::from(self.failed),
+                mass: self.plastic_strain,
+                position: [s[0], s[1], s[2]],
+                velocity: [s[3], s[4], s[5]],
+                force: [self.temperature, self.pressure, self.sound_speed],
+            },
+        ]
+    }
+
+    /// The particle of two records written by [`to_records`](Self::to_records).
+    pub fn from_records(a: &Record, b: &Record) -> Self {
+        Self {
+            part: a.id,
+            mass: a.mass,
+            position: a.position,
+            velocity: a.velocity,
+            internal_energy: a.force[0],
+            density: a.force[1],
+            smoothing_length: a.force[2],
+            deviatoric: [
+                b.position[0],
+                b.position[1],
+                b.position[2],
+                b.velocity[0],
+                b.velocity[1],
+                b.velocity[2],
+            ],
+            plastic_strain: b.mass,
+            temperature: b.force[0],
+            pressure: b.force[1],
+            sound_speed: b.force[2],
+            failed: b.id != 0,
+        }
+    }
+}
+
+/// Appends `particles` to `message` as record pairs and counts them in its header.
+pub fn attach_particles(message: &mut Message, particles: &[NewParticle]) {
+    message
+        .records
+        .extend(particles.iter().flat_map(NewParticle::to_records));
+    message.header.particles = particles.len() as u64;
+    message.header.count = message.records.len() as u64;
+}
+
+/// Splits the particles that [`attach_particles`] appended off `message`: its own
+/// records and the particles; `None` when the header's count does not fit the records.
+pub fn split_particles(message: &Message) -> Option<(&[Record], Vec<NewParticle>)> {
+    let n = usize::try_from(message.header.particles).ok()?;
+    let own = message.records.len().checked_sub(n.checked_mul(2)?)?;
+    let particles = message.records[own..]
+        .chunks_exact(2)
+        .map(|c| NewParticle::from_records(&c[0], &c[1]))
+        .collect();
+    Some((&message.records[..own], particles))
 }
 
 /// A participant's failure, reported to the master as a `Failed` message.
@@ -399,6 +512,25 @@ pub trait Participant {
     fn prepare(&mut self) -> Result<Report, ParticipantError>;
     /// Applies `records` (see [`Record`]) and advances by `dt`.
     fn advance(&mut self, dt: f64, records: &[Record]) -> Result<Advanced, ParticipantError>;
+    /// [`advance`](Self::advance), then adds `particles` (the hybrid zone's, at the new
+    /// time level). `Advanced::records` then lists the added particles that became
+    /// interface candidates (id, mass, position, velocity), in their order. A participant
+    /// that cannot take particles (the default) refuses any.
+    fn advance_with(
+        &mut self,
+        dt: f64,
+        records: &[Record],
+        particles: &[NewParticle],
+    ) -> Result<Advanced, ParticipantError> {
+        if !particles.is_empty() {
+            return Err(ParticipantError::new(format!(
+                "{} cannot take the {} particles of the hybrid zone",
+                self.name(),
+                particles.len()
+            )));
+        }
+        self.advance(dt, records)
+    }
     /// Writes the complete state between two steps to `dir/checkpoint.bin`
     /// ([`crate::checkpoint::FILE_NAME`], in the format of [`crate::checkpoint`]), with where its
     /// output files stood; `dir` is the participant's own output folder when it has one

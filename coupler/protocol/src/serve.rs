@@ -55,15 +55,23 @@ pub fn serve(
                 m.header.time = header.time;
                 m
             }),
-            Some(MessageKind::Advance) => {
-                participant.advance(header.dt, &message.records).map(|a| {
-                    let mut m = Message::new(MessageKind::Advanced, header.step, a.records);
-                    m.header.summary = a.summary;
-                    m.header.dt = header.dt;
-                    m.header.time = header.time + header.dt;
-                    m
-                })
-            }
+            Some(MessageKind::Advance) => match crate::split_particles(&message) {
+                Some((records, particles)) => participant
+                    .advance_with(header.dt, records, &particles)
+                    .map(|a| {
+                        let mut m = Message::new(MessageKind::Advanced, header.step, a.records);
+                        crate::attach_particles(&mut m, &a.particles);
+                        m.header.summary = a.summary;
+                        m.header.dt = header.dt;
+                        m.header.time = header.time + header.dt;
+                        m
+                    }),
+                None => Err(ParticipantError::new(format!(
+                    "Advance announces {} particles, it carries {} records",
+                    header.particles,
+                    message.records.len()
+                ))),
+            },
             Some(kind @ (MessageKind::Checkpoint | MessageKind::Restore)) => message
                 .folder()
                 .ok_or_else(|| ParticipantError::new(format!("{kind:?} names no folder")))

@@ -60,6 +60,7 @@ impl Participant for Echo {
         Ok(Advanced {
             records: records.to_vec(),
             summary: Summary::default(),
+            particles: Vec::new(),
         })
     }
     fn checkpoint(&mut self, _dir: &Path) -> Result<(), ParticipantError> {

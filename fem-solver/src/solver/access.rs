@@ -3,6 +3,7 @@ use materials::StressPoint;
 use materials::tensor::{cauchy, von_mises};
 
 use super::{FemSolver, GaugePoint, SolverPart};
+use crate::hybrid::ElementParticle;
 use crate::mesh::Mesh;
 use crate::state::EnergyState;
 
@@ -101,9 +102,19 @@ impl FemSolver {
         self.last_state
     }
 
-    /// Elements eroded so far.
+    /// Elements eroded so far (converted ones included).
     pub fn eroded_count(&self) -> usize {
         self.eroded_count
+    }
+
+    /// Elements of hybrid parts that turned into particles so far.
+    pub fn converted_count(&self) -> usize {
+        self.converted_count
+    }
+
+    /// The particles of the elements converted since the last call (by the last step).
+    pub fn take_emitted(&mut self) -> Vec<ElementParticle> {
+        std::mem::take(&mut self.emitted)
     }
 
     pub fn element_count(&self) -> usize {

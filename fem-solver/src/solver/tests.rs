@@ -86,3 +86,118 @@ fn skipping_elements_at_rest_is_exact() {
     }
     assert!(skipped > 0, "some elements were skipped");
 }
+
+/// Two Al elements side by side in x, the part hybrid; the SPH part only gives the
+/// particles a home.
+fn hybrid_pair() -> FemSolver {
+    let dir = std::env::temp_dir().join(format!("fem-hybrid-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    let lib = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/materials.toml");
+    let path = dir.join("pair.toml");
+    let case = format!(
+        r#"material_library = {:?}
+name = "pair"
+[time]
+end = 1.0e-6
+measure = 1.0e-6
+output_interval = 1.0e-6
+[sph]
+spacing = 1.0e-3
+[[parts]]
+name = "debris"
+material = "Al6061-T6"
+shape = {{ box = {{ min = [0.0, 0.0, 0.01], max = [0.001, 0.001, 0.011] }} }}
+[metrics]
+kind = "taylor_bar"
+part = "plate"
+axis = "z"
+[fem.erosion]
+plastic_strain = 0.1
+[[fem.parts]]
+name = "plate"
+material = "Al6061-T6"
+hybrid = true
+mesh = {{ type = "box", min = [0.0, 0.0, 0.0], max = [0.002, 0.001, 0.001], elements = [2, 1, 1] }}
+"#,
+        lib.display().to_string()
+    );
+    std::fs::write(&path, case).expect("case file");
+    let loaded = hvi_case::load(&path, None, &[]).expect("case");
+    FemSolver::new(&loaded, 1).expect("solver")
+}
+
+#[test]
+fn converting_an_element_removes_its_nodal_mass_and_averages_their_momentum() {
+    let mut s = hybrid_pair();
+    for (n, v) in s.v.iter_mut().enumerate() {
+        *v = [10.0 * n as f64, -3.0 * (n * n) as f64, 500.0 + n as f64];
+    }
+    let total = |s: &FemSolver| -> (f64, [f64; 3]) {
+        let m: f64 = s.mass.iter().sum();
+        let p = std::array::from_fn(|k| (0..s.mass.len()).map(|n| s.mass[n] * s.v[n][k]).sum());
+        (m, p)
+    };
+    let (m0, p0) = total(&s);
+    let kinetic = |s: &FemSolver| -> f64 {
+        (0..s.mass.len())
+            .map(|n| 0.5 * s.mass[n] * s.v[n].iter().map(|v| v * v).sum::<f64>())
+            .sum()
+    };
+    let k0 = kinetic(&s);
+    let e = 0;
+    let shared: Vec<u32> = s.el.conn[0]
+        .iter()
+        .copied()
+        .filter(|n| s.el.conn[1].contains(n))
+        .collect();
+    assert_eq!(shared.len(), 4);
+    s.el.point[e].plastic_strain = 0.2;
+    s.el.eroded[e] = true;
+    s.convert_element(e);
+    let particles = s.take_emitted();
+    assert_eq!(particles.len(), 1);
+    let p = particles[0];
+    assert_eq!((p.element, p.sph_part, p.mass), (0, 0, s.el.mass[0]));
+    assert_eq!(p.point.plastic_strain, 0.2);
+    // The element's own corners keep nothing, the shared ones the other element's eighth.
+    for &n in &s.el.conn[0] {
+        let expected = if shared.contains(&n) {
+            s.el.mass[1] / 8.0
+        } else {
+            0.0
+        };
+        assert_eq!(s.mass[n as usize], expected);
+    }
+    let (m1, p1) = total(&s);
+    assert!(
+        (m1 + p.mass - m0).abs() <= 1e-15 * m0,
+        "mass {m1} + {} vs {m0}",
+        p.mass
+    );
+    for k in 0..3 {
+        let after = p1[k] + p.mass * p.velocity[k];
+        assert!(
+            (after - p0[k]).abs() <= 1e-14 * p0[k].abs().max(1e-12),
+            "momentum {k}: {after} vs {}",
+            p0[k]
+        );
+    }
+    // Kinetic energy: what the nodes lost is the particle's plus the converted account.
+    let particle_kinetic = 0.5 * p.mass * p.velocity.iter().map(|v| v * v).sum::<f64>();
+    let k1 = kinetic(&s);
+    assert!(s.converted_energy > 0.0);
+    let accounted = k1 + particle_kinetic + s.converted_energy;
+    assert!((accounted - k0).abs() <= 1e-12 * k0, "{accounted} vs {k0}");
+    // A node without mass is inactive: a step neither divides by zero nor moves it off
+    // its velocity.
+    let free = s.el.conn[0]
+        .iter()
+        .map(|&n| n as usize)
+        .find(|&n| s.mass[n] == 0.0)
+        .expect("free node");
+    let v_free = s.v[free];
+    let dt = s.stable_dt();
+    s.step(dt).expect("step");
+    assert_eq!(s.v[free], v_free);
+    assert!(s.v.iter().flatten().all(|v| v.is_finite()));
+}
