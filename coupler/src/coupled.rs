@@ -99,6 +99,7 @@ pub fn run_coupled(
             "impulse_n_s": measured.impulse,
             "max_penetration_m": measured.max_penetration,
             "max_bond_stretch_m": measured.max_bond_stretch,
+            "converted_particles": measured.converted,
         },
         "energy": {
             "initial_j": e0,

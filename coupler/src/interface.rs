@@ -269,7 +269,9 @@ impl Bonded {
 
 /// Node-to-surface penalty contact: a particle closer than `thickness` to the outer
 /// side of a face (its lattice half-spacing, the particle's extent) is pushed out
-/// along the face normal; no adhesion.
+/// along the face normal; no adhesion. A face with a corner node without mass (every
+/// element at that node turned into particles by the hybrid zone) is gone: it takes no
+/// contact, which would push on a node that cannot answer.
 #[derive(Clone, Debug)]
 pub struct Contact {
     pub particles: Vec<usize>,
@@ -288,8 +290,16 @@ impl Contact {
         particle_force: &mut [Vec3],
         node_force: &mut [Vec3],
     ) -> PenaltyStep {
-        let corners: Vec<[Vec3; 4]> = (0..self.faces.nodes.len())
-            .map(|f| self.faces.corners(f, state.node_position))
+        let live: Vec<usize> = (0..self.faces.nodes.len())
+            .filter(|&f| {
+                self.faces.nodes[f]
+                    .iter()
+                    .all(|&n| state.node_mass[n] > 0.0)
+            })
+            .collect();
+        let corners: Vec<[Vec3; 4]> = live
+            .iter()
+            .map(|&f| self.faces.corners(f, state.node_position))
             .collect();
         let mut step = PenaltyStep::default();
         if corners.is_empty() {
@@ -312,7 +322,7 @@ impl Contact {
             }
             let s = Attachment {
                 particle: i,
-                nodes: self.faces.nodes[f],
+                nodes: self.faces.nodes[live[f]],
                 weights: shape(pr.xi, pr.eta),
                 offset: [0.0; 3],
             };

@@ -1,6 +1,8 @@
 //! The master algorithm: handshake, interface set-up, and the lockstep step loop of
 //! DESIGN.md (Coupling): Prepare both → agree dt → map loads → advance the structure →
-//! interpolate kinematics → advance the particles.
+//! interpolate kinematics → advance the particles. The particles that the structure's
+//! hybrid elements turned into during its advance go to the particles with theirs; those
+//! that become candidates join every penalty contact.
 //!
 //! With [`MasterOptions::checkpoint`] the loop writes coupled checkpoints, and
 //! given a [`Restart`] it continues from one (see [`crate::checkpoint`]).
@@ -14,7 +16,10 @@ use std::time::Instant;
 use hvi_case::coupling::{Interface, MockPartner};
 use hvi_case::{Aabb, LoadedCase};
 use hvi_protocol::checkpoint::{Cadence, CheckpointOptions};
-use hvi_protocol::{InterfaceDescription, Message, MessageKind, Record, Role, Summary};
+use hvi_protocol::{
+    InterfaceDescription, Message, MessageKind, Record, Role, Summary, attach_particles,
+    split_particles,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::{LoopState, Restart};
@@ -67,6 +72,13 @@ pub struct CoupledRun {
     pub max_bond_stretch: f64,
     /// Time of first contact (s), when a contact interface touched.
     pub first_contact: Option<f64>,
+    /// Particles the structure's hybrid elements turned into (handed to the particles).
+    #[serde(default)]
+    pub converted: u64,
+    /// Ids of those that became interface candidates (penalty contact), in order; they
+    /// follow the `particles` candidates of the set-up.
+    #[serde(default)]
+    pub adopted_candidates: Vec<u64>,
     /// Wall time of the steps (s); in a restarted run, of its own steps.
     #[serde(skip)]
     pub step_wall_s: f64,
@@ -197,13 +209,26 @@ impl StructureSide {
     }
 }
 
-/// The interfaces of a run, set up once.
+/// The interfaces of a run, set up once and grown by the hybrid zone's particles.
 struct Coupling {
     tied: Vec<Tied>,
     bonded: Vec<Bonded>,
     contact: Vec<Contact>,
     /// Particle index → prescribed (tied slave).
     prescribed: Vec<bool>,
+}
+
+impl Coupling {
+    /// A hybrid particle that became candidate `id` (its part is in penalty contact):
+    /// a free particle of every contact interface, like the candidates of the set-up.
+    fn adopt(&mut self, particles: &mut ParticleSide, id: u64) {
+        let index = particles.ids.len();
+        particles.ids.push(id);
+        self.prescribed.push(false);
+        for c in &mut self.contact {
+            c.particles.push(index);
+        }
+    }
 }
 
 fn interface_spacing(loaded: &LoadedCase, parts: &[&str]) -> f64 {
@@ -444,7 +469,7 @@ pub fn run(
     })?;
     let mut ps = ParticleSide::new(&pm.records);
     let mut ss = StructureSide::new(&sd, &structure.name)?;
-    let coupling = set_up(loaded, &ps, &ss)?;
+    let mut coupling = set_up(loaded, &ps, &ss)?;
 
     // Slave ids to the particles, slave mass to the master nodes.
     let slave_records: Vec<Record> = (0..ps.ids.len())
@@ -505,6 +530,9 @@ pub fn run(
                 )));
             }
             restore_partners(particles, structure, r)?;
+            for &id in &saved.adopted_candidates {
+                coupling.adopt(&mut ps, id);
+            }
             run = CoupledRun {
                 step_wall_s: 0.0,
                 coupling_s: 0.0,
@@ -628,18 +656,22 @@ pub fn run(
         advance.header.time = time;
         advance.header.dt = dt;
         let sa = structure.request(advance, MessageKind::Advanced)?;
-        if sa.records.len() != ss.ids.len() {
+        let Some((node_records, new_particles)) =
+            split_particles(&sa).filter(|(r, _)| r.len() == ss.ids.len())
+        else {
             return Err(CouplerError::Partner {
                 partner: structure.name.clone(),
                 step,
                 message: format!(
-                    "answered with {} node records, the interface has {}",
+                    "answered with {} records announcing {} particles, the interface has {} \
+                     nodes",
                     sa.records.len(),
+                    sa.header.particles,
                     ss.ids.len()
                 ),
             });
-        }
-        ss.update_kinematics(&sa.records);
+        };
+        ss.update_kinematics(node_records);
         let mut particle_records: Vec<Record> = (0..ps.ids.len())
             .map(|i| Record {
                 id: ps.ids[i],
@@ -653,9 +685,15 @@ pub fn run(
             }
         }
         let mut advance = Message::new(MessageKind::Advance, step, particle_records);
+        attach_particles(&mut advance, &new_particles);
         advance.header.time = time;
         advance.header.dt = dt;
         let pa = particles.request(advance, MessageKind::Advanced)?;
+        run.converted += new_particles.len() as u64;
+        for r in &pa.records {
+            coupling.adopt(&mut ps, r.id);
+            run.adopted_candidates.push(r.id);
+        }
         let step_wall = step_clock.elapsed().as_secs_f64();
         let computing = pr.header.compute_s.max(sr.header.compute_s)
             + sa.header.compute_s

@@ -18,7 +18,7 @@ pub mod state;
 pub mod view;
 
 pub use participant::SphParticipant;
-pub use solver::{Solver, SolverState};
+pub use solver::{Adopted, Solver, SolverState};
 pub use state::{Energies, Removed, Snapshot, StageTimes, StepInfo};
 pub use view::ParticleView;
 

@@ -11,7 +11,7 @@
 //! | `Couple` | the slaves: id (any other field is ignored) |
 //! | `Report` | every candidate, ascending id: id, mass, position xⁿ, velocity v^{n−½}, force m·aⁿ (N, its own SPH sum, no external force). A candidate the deactivation box removed keeps its record with mass, velocity and force zero at its last position. |
 //! | `Advance` | slaves: id, velocity v^{n+½} (prescribed); other candidates: id, force (N, external, this step only). Records of removed particles are ignored. |
-//! | `Advanced` | none |
+//! | `Advanced` | none; after hybrid particles (see `advance_with`), those that became candidates: id, mass, position, velocity |
 //!
 //! Candidates are the particles of each tied interface's `sph_part` inside its `slaves`
 //! box, and of each penalty interface's `sph_parts` (every SPH part when empty; when
@@ -43,8 +43,10 @@ use hvi_case::coupling::{Interface, SphGauge};
 use hvi_case::{Aabb, LoadedCase, MetricsSettings, TimeSettings};
 use hvi_protocol::checkpoint::{self, FILE_NAME, Header};
 use hvi_protocol::{
-    Advanced, InterfaceDescription, Participant, ParticipantError, Record, Report, Role, Summary,
+    Advanced, InterfaceDescription, NewParticle, Participant, ParticipantError, Record, Report,
+    Role, Summary,
 };
+use materials::StressPoint;
 use serde::{Deserialize, Serialize};
 
 use crate::gauges::GaugeRecorder;
@@ -52,7 +54,7 @@ use crate::measurement::Measurement;
 use crate::output::{
     FileMark, HistoryRow, HistoryWriter, MetricsReport, OutputError, ParaviewSeries,
 };
-use crate::{Solver, SolverState, SphError};
+use crate::{Adopted, Solver, SolverState, SphError};
 
 /// Name under which the SPH solver joins a coupled run.
 pub const NAME: &str = "sph-solver";
@@ -91,6 +93,8 @@ struct OutputMarks {
 struct Checkpoint {
     state: SolverState,
     schedule: Schedule,
+    /// The candidates: those of the case, then the adopted ones in contact.
+    candidates: Vec<u32>,
     slave: Vec<bool>,
     last_position: Vec<[f64; 3]>,
     coupled: bool,
@@ -123,6 +127,10 @@ pub struct SphParticipant {
     /// reads.
     identity: Header,
     measurement: Option<CaseMeasurement>,
+    /// Per SPH part: its material index (for adopted particles) and whether it is in
+    /// penalty contact (its adopted particles become candidates).
+    part_material: Vec<u16>,
+    part_in_contact: Vec<bool>,
 }
 
 /// The measurement of a coupled run (debris cloud or Whipple shield).
@@ -232,7 +240,29 @@ impl SphParticipant {
             }
             _ => None,
         };
+        let mut part_material = Vec::with_capacity(case.case.parts.len());
+        for part in &case.case.parts {
+            let m = solver
+                .material_names
+                .iter()
+                .position(|n| *n == part.material)
+                .ok_or_else(|| {
+                    SphError::Setup(format!(
+                        "part `{}`: material `{}` not loaded",
+                        part.name, part.material
+                    ))
+                })?;
+            part_material.push(m as u16);
+        }
+        let part_in_contact = case
+            .case
+            .parts
+            .iter()
+            .map(|p| hvi_case::coupling::in_contact(&case.case.interfaces, &p.name))
+            .collect();
         let mut participant = Self {
+            part_material,
+            part_in_contact,
             slave: vec![false; candidates.len()],
             last_position: vec![[0.0; 3]; candidates.len()],
             candidates,
@@ -575,7 +605,93 @@ impl Participant for SphParticipant {
                 mass: e.mass,
                 active: e.active as u64,
             },
+            particles: Vec::new(),
         })
+    }
+
+    /// [`advance`](Self::advance), then adds the hybrid zone's `particles` (state at
+    /// t^{n+1}, v^{n+½}: the time level the step just reached) to their parts, with
+    /// the material of the part; the next `prepare`'s neighbour search finds them. Those
+    /// of a part in penalty contact ([`hvi_case::coupling::in_contact`]) become interface
+    /// candidates (after every earlier one, so the ids stay ascending) and come back as
+    /// the answer's records (id, mass, position, velocity). The summary's mass and
+    /// momentum include them at once (they left the structure's in the same step); their
+    /// energies join the balances from the next step on, when the structure's, which
+    /// are reported at tⁿ, stop counting their element.
+    fn advance_with(
+        &mut self,
+        dt: f64,
+        records: &[Record],
+        particles: &[NewParticle],
+    ) -> Result<Advanced, ParticipantError> {
+        let mut answer = self.advance(dt, records)?;
+        let step = self.solver.step_count();
+        let mut adopted = Vec::with_capacity(particles.len());
+        for (k, q) in particles.iter().enumerate() {
+            let part = usize::try_from(q.part)
+                .ok()
+                .filter(|&i| i < self.part_material.len())
+                .ok_or_else(|| {
+                    ParticipantError::new(format!(
+                        "{NAME}, step {step}: hybrid particle {k} names SPH part {}, the model has {}",
+                        q.part,
+                        self.part_material.len()
+                    ))
+                })?;
+            let finite = q.mass > 0.0
+                && q.density > 0.0
+                && q.smoothing_length > 0.0
+                && [q.mass, q.density, q.smoothing_length, q.internal_energy]
+                    .iter()
+                    .chain(&q.position)
+                    .chain(&q.velocity)
+                    .chain(&q.deviatoric)
+                    .all(|x| x.is_finite());
+            if !finite {
+                return Err(ParticipantError::new(format!(
+                    "{NAME}, step {step}: hybrid particle {k} has a non-finite or non-positive \
+                     mass, density, smoothing length or state"
+                )));
+            }
+            adopted.push(Adopted {
+                part: part as u16,
+                material: self.part_material[part],
+                position: q.position,
+                velocity: q.velocity,
+                mass: q.mass,
+                density: q.density,
+                smoothing_length: q.smoothing_length,
+                internal_energy: q.internal_energy,
+                stress: StressPoint {
+                    deviatoric: q.deviatoric,
+                    plastic_strain: q.plastic_strain,
+                    temperature: q.temperature,
+                    failed: q.failed,
+                },
+                pressure: q.pressure,
+                sound_speed: q.sound_speed,
+            });
+        }
+        let ids = self.solver.adopt(&adopted);
+        let before = self.candidates.len();
+        let summary = &mut answer.summary;
+        for (a, &id) in adopted.iter().zip(&ids) {
+            summary.mass += a.mass;
+            for k in 0..3 {
+                summary.momentum[k] += a.mass * a.velocity[k];
+            }
+            summary.active += 1;
+            if self.part_in_contact[a.part as usize] {
+                self.candidates.push(id);
+                self.slave.push(false);
+                self.last_position.push(a.position);
+            }
+        }
+        self.refresh_index();
+        answer.records = (before..self.candidates.len())
+            .map(|c| self.record(c))
+            .collect();
+        Ok(answer)
     }
 
     /// Writes `dir/checkpoint.bin` (see the module documentation); only between steps
@@ -616,6 +732,7 @@ impl Participant for SphParticipant {
         let body = Checkpoint {
             state: self.solver.save_state(),
             schedule: self.schedule,
+            candidates: self.candidates.clone(),
             slave: self.slave.clone(),
             last_position: self.last_position.clone(),
             coupled: self.coupled,
@@ -639,18 +756,22 @@ impl Participant for SphParticipant {
         let fail = |e: String| ParticipantError::new(format!("{NAME}: {e}"));
         let (_, c): (Header, Checkpoint) =
             checkpoint::read_checked(&path, &self.identity).map_err(|e| fail(e.to_string()))?;
-        if c.slave.len() != self.candidates.len() || c.last_position.len() != self.candidates.len()
-        {
+        let n = c.candidates.len();
+        let fits = c.slave.len() == n
+            && c.last_position.len() == n
+            && c.candidates.get(..self.candidates.len()) == Some(&self.candidates[..]);
+        if !fits {
             return Err(fail(format!(
-                "{}: {} interface candidates in the checkpoint, {} in this model",
+                "{}: the checkpoint's {n} interface candidates do not start with this \
+                 model's {}",
                 path.display(),
-                c.slave.len(),
                 self.candidates.len()
             )));
         }
         self.resume_outputs(dir, c.outputs.as_ref()).map_err(fail)?;
         self.solver.restore_state(&c.state);
         self.schedule = c.schedule;
+        self.candidates = c.candidates;
         self.slave = c.slave;
         self.last_position = c.last_position;
         self.coupled = c.coupled;

@@ -39,7 +39,7 @@ use crate::neighbours::{
 use crate::particles::{Particles, build_particles};
 use crate::state::{Energies, Removed, Snapshot, StageTimes, StepInfo};
 use coupling::CouplingLoads;
-pub use coupling::SolverState;
+pub use coupling::{Adopted, SolverState};
 
 /// An SPH model and its explicit integrator.
 #[derive(Debug)]
@@ -70,6 +70,11 @@ pub struct Solver {
     times: StageTimes,
     /// Stability guards checked every step.
     guards: Guards,
+    /// Id of the next particle [`adopt`](Self::adopt)ed (above every id so far).
+    next_id: u32,
+    /// Particles (array indices `0..grid_particles`) that the last neighbour grid sorted;
+    /// adopted ones come after them.
+    grid_particles: usize,
 }
 
 fn add3(a: [f64; 3], s: f64, b: [f64; 3]) -> [f64; 3] {
@@ -254,7 +259,16 @@ impl Solver {
             prepared: false,
             times: StageTimes::default(),
             guards: Guards::default(),
+            next_id: 0,
+            grid_particles: 0,
         };
+        solver.next_id = solver
+            .particles
+            .id
+            .iter()
+            .map(|&i| i + 1)
+            .max()
+            .unwrap_or(0);
         solver.deactivate_outside_box();
         Ok(solver)
     }
@@ -340,6 +354,7 @@ impl Solver {
         // covers far fewer candidates than a 27-cell stencil of full-support cells.
         self.grid.build(&self.entries, 0.5 * support);
         let n = self.particles.len();
+        self.grid_particles = n;
         let h_max = support / CubicSpline::SUPPORT;
         let (grid, entries, list) = (&self.grid, &self.entries, &mut self.list);
         self.pool
@@ -769,12 +784,15 @@ impl Solver {
     /// deactivated particles.
     fn reorder_by_cell(&mut self) {
         let n = self.particles.len() as u32;
+        let sorted = self.grid_particles as u32;
+        // Particles adopted since the grid was built keep their places at the end.
         let order: Vec<u32> = self
             .grid
             .cell_order()
             .iter()
             .copied()
-            .filter(|&e| e < n)
+            .filter(|&e| e < sorted)
+            .chain(sorted..n)
             .collect();
         if order.len() <= n as usize {
             self.particles.permute(&order);

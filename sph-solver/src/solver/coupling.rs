@@ -53,6 +53,17 @@ impl CouplingLoads {
         self.force.clear();
     }
 
+    /// Extends the arrays in use to `n` particles (appended ones are free).
+    pub(super) fn grow(&mut self, n: usize) {
+        if !self.prescribed.is_empty() {
+            self.prescribed.resize(n, false);
+            self.velocity.resize(n, [0.0; 3]);
+        }
+        if !self.force.is_empty() {
+            self.force.resize(n, [0.0; 3]);
+        }
+    }
+
     /// Applies the particle arrays' permutation `order` (see [`Particles::permute`]).
     pub(super) fn permute(&mut self, order: &[u32]) {
         fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
@@ -82,6 +93,28 @@ pub struct SolverState {
     /// The guards' first-step references (energy, step, speed bound), so a restored run
     /// checks against the same ones as the uninterrupted run.
     guards: crate::guards::Guards,
+    /// Id of the next adopted particle and the particles the last grid sorted.
+    next_id: u32,
+    grid_particles: usize,
+}
+
+/// A particle handed over by the structure (the hybrid zone, see
+/// [`hvi_protocol::NewParticle`]), at the solver's current time level: position xⁿ,
+/// velocity v^{n−½}.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Adopted {
+    /// Part and material index.
+    pub part: u16,
+    pub material: u16,
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    pub mass: f64,
+    pub density: f64,
+    pub smoothing_length: f64,
+    pub internal_energy: f64,
+    pub stress: materials::StressPoint,
+    pub pressure: f64,
+    pub sound_speed: f64,
 }
 
 impl Solver {
@@ -146,7 +179,41 @@ impl Solver {
             dt_prev: self.dt_prev,
             removed: self.removed,
             guards: self.guards.clone(),
+            next_id: self.next_id,
+            grid_particles: self.grid_particles,
         }
+    }
+
+    /// Appends `particles` between steps (after [`advance`](Self::advance), before the
+    /// next [`prepare`](Self::prepare), whose neighbour search then includes them) and
+    /// returns their ids, new and ascending. Their smoothing length is also their h0;
+    /// acceleration and artificial stress start at zero.
+    pub fn adopt(&mut self, particles: &[Adopted]) -> Vec<u32> {
+        let mut ids = Vec::with_capacity(particles.len());
+        for a in particles {
+            let id = self.next_id;
+            self.next_id += 1;
+            ids.push(id);
+            let p = &mut self.particles;
+            p.id.push(id);
+            p.part.push(a.part);
+            p.material.push(a.material);
+            p.position.push(a.position);
+            p.velocity.push(a.velocity);
+            p.acceleration.push([0.0; 3]);
+            p.mass.push(a.mass);
+            p.density.push(a.density);
+            p.smoothing_length.push(a.smoothing_length);
+            p.initial_smoothing_length.push(a.smoothing_length);
+            p.internal_energy.push(a.internal_energy);
+            p.stress.push(a.stress);
+            p.pressure.push(a.pressure);
+            p.sound_speed.push(a.sound_speed);
+            p.artificial_stress.push([0.0; 6]);
+            p.active.push(true);
+        }
+        self.coupling.grow(self.particles.len());
+        ids
     }
 
     /// Returns to `state`; the next step starts with a fresh [`prepare`](Self::prepare).
@@ -159,6 +226,8 @@ impl Solver {
         self.dt_prev = state.dt_prev;
         self.removed = state.removed;
         self.guards = state.guards.clone();
+        self.next_id = state.next_id;
+        self.grid_particles = state.grid_particles;
         self.prepared = false;
     }
 }
