@@ -358,8 +358,7 @@ impl NeighbourList {
                 let mut slots = Vec::with_capacity(range.len() * 64);
                 for i in range {
                     let before = slots.len();
-                    let awake = awake.is_none_or(|a| a[grid.entry_cell[i] as usize]);
-                    if entries.included[i] && awake {
+                    if entries.included[i] && awake.is_none_or(|a| a[grid.entry_cell[i] as usize]) {
                         let pi = entries.position[i];
                         for run in grid.ball(&pi, 0.5 * support_factor * (pi[3] + h_max)) {
                             for s in run {

@@ -29,6 +29,7 @@ fn temp_dir(name: &str) -> PathBuf {
 
 /// A 1 mm Al cube at 3 km/s on the corner of a 16 × 16 × 1 mm plate (symmetry planes
 /// x = 0 and y = 0 through the impact point), 1.2 µs: the plate's far side stays quiet.
+/// The deactivation box removes the plate's last column of particles at the start.
 fn case(dir: &Path, skip: bool, thresholds: &str) -> LoadedCase {
     let library = concat!(env!("CARGO_MANIFEST_DIR"), "/../cases/materials.toml");
     let text = format!(
@@ -57,6 +58,12 @@ name = "projectile"
 material = "Al6061-T6"
 shape = {{ box = {{ min = [0.0, 0.0, -1.1e-3], max = [1.0e-3, 1.0e-3, -0.1e-3] }} }}
 velocity = [0.0, 0.0, 3000.0]
+
+# Cuts the plate's last column of particles off from the start: deactivated
+# particles have no grid cell, and the skip must leave them alone.
+[deactivation_box]
+min = [-1.0e-3, -1.0e-3, -5.0e-3]
+max = [15.7e-3, 20.0e-3, 5.0e-3]
 
 [[symmetry]]
 axis = "x"
