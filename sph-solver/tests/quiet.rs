@@ -7,24 +7,18 @@
 //! supports a step, so little is skipped. With the default thresholds (1 mm/s, 1 kPa)
 //! far more is skipped and the results move by no more than those thresholds allow.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use hvi_case::LoadedCase;
 use hvi_protocol::checkpoint::CheckpointOptions;
 use sph_solver::run::{RunOptions, run_case};
 
 fn temp_dir(name: &str) -> PathBuf {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let d = std::env::temp_dir().join(format!(
-        "sph-quiet-test-{}-{}-{name}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::Relaxed)
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    common::temp_dir("sph-quiet-test", name)
 }
 
 /// A 1 mm Al cube at 3 km/s on the corner of a 16 × 16 × 1 mm plate (symmetry planes
@@ -106,24 +100,6 @@ fn run(case: &LoadedCase, out: &Path, threads: usize) -> serde_json::Value {
     serde_json::from_str(&text).expect("json")
 }
 
-/// Every csv, vtp and pvd output, by name.
-fn files(out: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(out)
-        .expect("out")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| {
-            let name = p.file_name().unwrap().to_string_lossy();
-            name.ends_with(".csv") || name.ends_with(".vtp") || name.ends_with(".pvd")
-        })
-        .map(|p| {
-            let bytes = std::fs::read(&p).expect("read");
-            (p.file_name().unwrap().to_string_lossy().into_owned(), bytes)
-        })
-        .collect();
-    v.sort();
-    v
-}
-
 fn share(metrics: &serde_json::Value) -> f64 {
     metrics["diagnostics"]["quiet_particle_step_share"]
         .as_f64()
@@ -187,7 +163,10 @@ fn the_exact_skip_changes_no_bit_of_the_results() {
         let out = root.join(format!("skip-{threads}"));
         let skipped = run(&skipping, &out, threads);
         assert!(share(&skipped) > 0.0, "nothing was skipped");
-        let (a, b) = (files(&root.join("full")), files(&out));
+        let (a, b) = (
+            common::output_files(&root.join("full")),
+            common::output_files(&out),
+        );
         assert_eq!(a.len(), b.len());
         assert!(a.iter().any(|f| f.0 == "gauges.csv"));
         for ((name, x), (_, y)) in a.iter().zip(&b) {

@@ -3,24 +3,18 @@
 //! the run that was never interrupted; a bad checkpoint is refused with an error naming
 //! it.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use hvi_case::LoadedCase;
 use hvi_protocol::checkpoint::{self, CheckpointOptions};
 use sph_solver::run::{RunError, RunOptions, run_case};
 
 fn temp_dir(name: &str) -> PathBuf {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let d = std::env::temp_dir().join(format!(
-        "sph-restart-test-{}-{}-{name}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::Relaxed)
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    common::temp_dir("sph-restart-test", name)
 }
 
 /// A 4 × 4 × 3 mm Al block (384 particles) carrying a velocity pulse, reordered every
@@ -93,26 +87,8 @@ fn physics(out: &Path) -> serde_json::Value {
     ])
 }
 
-/// Every output file except the run's own metrics and report, by name.
-fn files(out: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(out)
-        .expect("out")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| {
-            let name = p.file_name().unwrap().to_string_lossy();
-            name.ends_with(".csv") || name.ends_with(".vtp") || name.ends_with(".pvd")
-        })
-        .map(|p| {
-            let bytes = std::fs::read(&p).expect("read");
-            (p.file_name().unwrap().to_string_lossy().into_owned(), bytes)
-        })
-        .collect();
-    v.sort();
-    v
-}
-
 fn assert_same_outputs(a: &Path, b: &Path) {
-    let (fa, fb) = (files(a), files(b));
+    let (fa, fb) = (common::output_files(a), common::output_files(b));
     let names = |f: &[(String, Vec<u8>)]| f.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
     assert_eq!(names(&fa), names(&fb));
     assert!(fa.iter().any(|f| f.0 == "gauges.csv"));

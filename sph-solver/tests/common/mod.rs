@@ -2,6 +2,8 @@
 #![allow(dead_code)]
 
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use hvi_case::{Aabb, Shape, SphSettings, SymmetryPlane};
 use materials::Material;
@@ -70,4 +72,36 @@ pub fn cube(min: [f64; 3], size: [f64; 3]) -> Shape {
         min,
         max: [min[0] + size[0], min[1] + size[1], min[2] + size[2]],
     }
+}
+
+/// A fresh, empty folder under the system's temporary folder, unique to this process
+/// and call.
+pub fn temp_dir(prefix: &str, name: &str) -> PathBuf {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let d = std::env::temp_dir().join(format!(
+        "{prefix}-{}-{}-{name}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// Every csv, vtp and pvd output of the run folder `out`, by name.
+pub fn output_files(out: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(out)
+        .expect("out")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| {
+            let name = p.file_name().unwrap().to_string_lossy();
+            name.ends_with(".csv") || name.ends_with(".vtp") || name.ends_with(".pvd")
+        })
+        .map(|p| {
+            let bytes = std::fs::read(&p).expect("read");
+            (p.file_name().unwrap().to_string_lossy().into_owned(), bytes)
+        })
+        .collect();
+    v.sort();
+    v
 }
