@@ -67,11 +67,11 @@ pub struct WhippleTracker {
 fn fast_share(samples: &[(f64, f64)], limit: f64) -> Option<f64> {
     let total: f64 = samples.iter().map(|s| s.1).sum();
     (total > 0.0 && limit > 0.0).then(|| {
+        // A fold from +0: `Sum` of no samples is −0, which reports read as "-0.00000".
         samples
             .iter()
             .filter(|s| s.0 > limit)
-            .map(|s| s.1)
-            .sum::<f64>()
+            .fold(0.0, |fast, s| fast + s.1)
             / total
     })
 }
@@ -295,6 +295,12 @@ mod tests {
         let m = t.to_map();
         assert_eq!(m["primary_mass_fraction_above_90pct_velocity"], 0.25);
         assert_eq!(m["secondary_mass_fraction_above_90pct_velocity"], 1.0);
+    }
+
+    #[test]
+    fn no_fast_material_is_a_positive_zero_share() {
+        let share = fast_share(&[(100.0, 1.0), (200.0, 2.0)], 6300.0).expect("a share");
+        assert!(share == 0.0 && share.is_sign_positive(), "{share}");
     }
 
     #[test]
