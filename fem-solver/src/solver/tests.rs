@@ -1,16 +1,25 @@
 //! Unit tests of the solver's element skipping.
 use super::*;
 
-/// A 12 × 12 × 4 Al plate whose corner x, y < 1.5 mm moves at 200 m/s in z: the rest
-/// of the plate is untouched until the wave reaches it.
-fn corner_impact(name: &str) -> FemSolver {
+/// A one-thread solver of the case `body` (TOML after its `material_library` line),
+/// written to a scratch folder as `<name>.toml`.
+fn solver_of(name: &str, body: &str) -> FemSolver {
     let dir = std::env::temp_dir().join(format!("fem-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("scratch folder");
     let lib = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/materials.toml");
-    let path = dir.join("corner.toml");
-    let case = format!(
-        r#"material_library = {:?}
-name = "corner"
+    let path = dir.join(format!("{name}.toml"));
+    let case = format!("material_library = {:?}\n{body}", lib.display().to_string());
+    std::fs::write(&path, case).expect("case file");
+    let loaded = hvi_case::load(&path, None, &[]).expect("case");
+    FemSolver::new(&loaded, 1).expect("solver")
+}
+
+/// A 12 × 12 × 4 Al plate whose corner x, y < 1.5 mm moves at 200 m/s in z: the rest
+/// of the plate is untouched until the wave reaches it.
+fn corner_impact(name: &str) -> FemSolver {
+    solver_of(
+        &format!("corner-{name}"),
+        r#"name = "corner"
 [time]
 end = 1.0e-6
 measure = 1.0e-6
@@ -20,18 +29,14 @@ kind = "taylor_bar"
 part = "plate"
 axis = "z"
 [fem]
-hourglass = {{ form = "stiffness", coefficient = 0.05 }}
+hourglass = { form = "stiffness", coefficient = 0.05 }
 [[fem.parts]]
 name = "plate"
 material = "Al6061-T6"
-mesh = {{ type = "box", min = [0.0, 0.0, 0.0], max = [0.012, 0.012, 0.004], elements = [12, 12, 4] }}
-velocity_pulse = {{ axis = "x", center = 0.0, width = 0.003, amplitude = 200.0 }}
+mesh = { type = "box", min = [0.0, 0.0, 0.0], max = [0.012, 0.012, 0.004], elements = [12, 12, 4] }
+velocity_pulse = { axis = "x", center = 0.0, width = 0.003, amplitude = 200.0 }
 "#,
-        lib.display().to_string()
-    );
-    std::fs::write(&path, case).expect("case file");
-    let loaded = hvi_case::load(&path, None, &[]).expect("case");
-    FemSolver::new(&loaded, 1).expect("solver")
+    )
 }
 
 #[test]
@@ -90,13 +95,9 @@ fn skipping_elements_at_rest_is_exact() {
 /// Two Al elements side by side in x, the part hybrid; the SPH part only gives the
 /// particles a home.
 fn hybrid_pair() -> FemSolver {
-    let dir = std::env::temp_dir().join(format!("fem-hybrid-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    let lib = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/materials.toml");
-    let path = dir.join("pair.toml");
-    let case = format!(
-        r#"material_library = {:?}
-name = "pair"
+    solver_of(
+        "hybrid-pair",
+        r#"name = "pair"
 [time]
 end = 1.0e-6
 measure = 1.0e-6
@@ -106,7 +107,7 @@ spacing = 1.0e-3
 [[parts]]
 name = "debris"
 material = "Al6061-T6"
-shape = {{ box = {{ min = [0.0, 0.0, 0.01], max = [0.001, 0.001, 0.011] }} }}
+shape = { box = { min = [0.0, 0.0, 0.01], max = [0.001, 0.001, 0.011] } }
 [metrics]
 kind = "taylor_bar"
 part = "plate"
@@ -117,13 +118,9 @@ plastic_strain = 0.1
 name = "plate"
 material = "Al6061-T6"
 hybrid = true
-mesh = {{ type = "box", min = [0.0, 0.0, 0.0], max = [0.002, 0.001, 0.001], elements = [2, 1, 1] }}
+mesh = { type = "box", min = [0.0, 0.0, 0.0], max = [0.002, 0.001, 0.001], elements = [2, 1, 1] }
 "#,
-        lib.display().to_string()
-    );
-    std::fs::write(&path, case).expect("case file");
-    let loaded = hvi_case::load(&path, None, &[]).expect("case");
-    FemSolver::new(&loaded, 1).expect("solver")
+    )
 }
 
 #[test]

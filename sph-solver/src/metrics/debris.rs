@@ -421,14 +421,7 @@ pub fn crater(
     settings: &DebrisCloudSettings,
     symmetry_fraction: f64,
 ) -> CraterMetrics {
-    crater_with(
-        view,
-        geometry,
-        settings.hole_density_threshold,
-        settings.slab_half_width,
-        symmetry_fraction,
-        None,
-    )
+    crater_of(view, geometry, settings, symmetry_fraction, None)
 }
 
 /// [`crater`] from the material of `part` alone.
@@ -439,13 +432,23 @@ pub fn crater_of_part(
     symmetry_fraction: f64,
     part: u16,
 ) -> CraterMetrics {
+    crater_of(view, geometry, settings, symmetry_fraction, Some(part))
+}
+
+fn crater_of(
+    view: &ParticleView,
+    geometry: &PlateGeometry,
+    settings: &DebrisCloudSettings,
+    symmetry_fraction: f64,
+    part: Option<u16>,
+) -> CraterMetrics {
     crater_with(
         view,
         geometry,
         settings.hole_density_threshold,
         settings.slab_half_width,
         symmetry_fraction,
-        Some(part),
+        part,
     )
 }
 
