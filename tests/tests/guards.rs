@@ -65,7 +65,10 @@ fn tripped(out: &Path, args: &[&str], parts: &[&str]) -> String {
 /// artificial viscosity, past the load-time check. The undamped shock gains energy step
 /// by step and the energy guard stops it near step 35. (CFL 3 with the case's viscosity
 /// was unstable until the deformation pass moved to the mid-step configuration; now the
-/// force limit on the time step keeps it bounded, 0.7 % in 394 steps.)
+/// force limit on the time step keeps it bounded, 0.7 % in 394 steps.) The run keeps
+/// the mass form of the continuity equation, which the case had when this test was
+/// written: with the case's volume form the undamped shock is already 2.3 % up at
+/// step 2, so the run would not show the guard watching a growth over steps.
 #[test]
 fn unstable_sibeaud_stops_through_the_energy_guard() {
     let out = scratch("guard-sibeaud");
@@ -82,6 +85,8 @@ fn unstable_sibeaud_stops_through_the_energy_guard() {
             "sph.viscosity_alpha=0",
             "--set",
             "sph.viscosity_beta=0",
+            "--set",
+            "sph.continuity=mass",
         ],
         &[
             "stability guard `energy growth` tripped at step ",
