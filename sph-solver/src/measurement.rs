@@ -307,6 +307,14 @@ impl Measurement {
                 }
                 for s in tracker.holes() {
                     let t = s.time_s * 1e6;
+                    for (name, hole) in [
+                        ("bumper_hole", &s.bumper),
+                        ("bumper_hole_projected", &s.bumper_projected),
+                    ] {
+                        if let Some(d) = hole.diameter_mm {
+                            report.add_diagnostic(format!("{name}_diameter_mm_at_{t:.1}_us"), d);
+                        }
+                    }
                     if let Some(d) = s.rear_wall.diameter_mm {
                         report
                             .add_diagnostic(format!("rear_wall_hole_diameter_mm_at_{t:.1}_us"), d);

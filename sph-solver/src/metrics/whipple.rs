@@ -8,11 +8,16 @@
 //!   debris is still crossing the rear wall's slab when the run ends, and broken-off
 //!   fragments of the wall cross its axis, and either would close the hole it passes
 //!   through.
-//! - The rear wall's clear opening, `rear_wall_hole_projected_*`: the same hole metrics
-//!   on the wall's connected piece at any axial position, projected onto the plane. The
-//!   wall bulges downrange round its hole, and where the bulge exceeds the slab's
-//!   half-width (the wall's thickness) the slab metric reads intact wall as open (in the
-//!   whipple-7.1 medium run at 72 µs the wall at r = 28–30 mm lies 2.1 mm downrange).
+//! - The clear openings, `bumper_hole_projected_*` and `rear_wall_hole_projected_*`:
+//!   the same hole metrics on the plate's connected piece at any axial position,
+//!   projected onto the plane, which is the hole one sees through the recovered plate.
+//!   The plates bend downrange round their holes, and where the bend exceeds the slab's
+//!   half-width (the plate's thickness) the slab metric reads intact plate as open: in
+//!   the whipple-7.1 medium run at 72 µs the wall at r = 28–30 mm lies 2.1 mm downrange,
+//!   and in whipple-2.9 fine the bumper's lip at r = 3.5–5 mm lies 1–2 mm downrange at
+//!   4 µs and goes on bending after the opening has settled. While the plug and the
+//!   debris behind the bumper still touch its lip they belong to its piece and close
+//!   the projected hole (it reads 0).
 //! - Primary cloud: the material between the bumper's rear face and the rear wall's
 //!   front face, at the last frame before its front (the `1 − tail_fraction` axial
 //!   mass quantile) reaches the rear wall: `primary_mass_fraction_above_90pct_velocity`
@@ -42,6 +47,9 @@ use crate::ParticleView;
 pub struct HoleSample {
     pub time_s: f64,
     pub bumper: CraterMetrics,
+    /// The bumper's clear opening (no slab): its lip bends downrange out of the slab.
+    #[serde(default)]
+    pub bumper_projected: CraterMetrics,
     pub rear_wall: CraterMetrics,
     /// The rear wall's clear opening (no slab).
     #[serde(default)]
@@ -133,6 +141,7 @@ impl WhippleTracker {
         self.holes.push(HoleSample {
             time_s: view.time,
             bumper: crater_of_part(view, &self.bumper, &c, f, self.bumper_part),
+            bumper_projected: projected_hole_of_part(view, &self.bumper, &c, f, self.bumper_part),
             rear_wall: crater_of_part(view, &self.rear_wall, &c, f, self.rear_wall_part),
             rear_wall_projected: projected_hole_of_part(
                 view,
@@ -227,6 +236,8 @@ impl WhippleTracker {
         let mut map = BTreeMap::new();
         if let Some(last) = self.holes.last() {
             last.bumper.insert_into(&mut map, "bumper_hole");
+            last.bumper_projected
+                .insert_into(&mut map, "bumper_hole_projected");
             last.rear_wall.insert_into(&mut map, "rear_wall_hole");
             last.rear_wall_projected
                 .insert_into(&mut map, "rear_wall_hole_projected");
@@ -348,9 +359,10 @@ mod tests {
         assert!((d - 10.0).abs() <= 2.0 * dx * 1e3, "{d} mm");
     }
 
-    /// The rear wall (part 2, 0.8 mm, one layer at spacing 0.2 mm) over ±15 mm with a
-    /// hole of radius `hole`, its particles at height `z(r)`; and the spacing.
-    fn wall_with_hole(hole: f64, z: impl Fn(f64) -> f64) -> (Particles, f64) {
+    /// A plate of [`tracker`] (part 1 the bumper, 2 the rear wall; 0.8 mm, one layer at
+    /// spacing 0.2 mm) over ±15 mm with a hole of radius `hole`, its particles at height
+    /// `z(r)`; and the spacing.
+    fn plate_with_hole(part: u16, hole: f64, z: impl Fn(f64) -> f64) -> (Particles, f64) {
         let mut p = Particles::default();
         let dx = 2e-4;
         let cell_mass = 2700.0 * 8e-4 * dx * dx;
@@ -359,40 +371,45 @@ mod tests {
                 let (x, y) = ((ix as f64 + 0.5) * dx, (iy as f64 + 0.5) * dx);
                 let r = x.hypot(y);
                 if r >= hole {
-                    p.push(2, [x, y, z(r)], [0.0; 3], cell_mass, dx);
+                    p.push(part, [x, y, z(r)], [0.0; 3], cell_mass, dx);
                 }
             }
         }
         (p, dx)
     }
 
+    /// Bending downrange inside r = 10 mm to 2 mm at the hole's edge: out of the ±0.8 mm
+    /// slab inside r = 8 mm. The rear wall bulges so round its hole, the bumper's lip
+    /// bends so behind the projectile.
     #[test]
-    fn a_wall_bulging_out_of_its_slab_is_open_in_the_slab_and_closed_in_projection() {
-        let mut t = tracker();
-        let (hole, bulge) = (5e-3, 10e-3);
-        // Bulging downrange inside r = 10 mm to 2 mm at the hole's edge: out of the
-        // ±0.8 mm slab inside r = 8 mm.
-        let (mut p, dx) = wall_with_hole(hole, |r| {
-            60.4e-3 + 2e-3 * ((bulge - r) / (bulge - hole)).max(0.0)
-        });
-        p.time = 40e-6;
-        t.record(&p.view());
-        let m = t.to_map();
-        let (slab, projected) = (
-            m["rear_wall_hole_diameter_mm"],
-            m["rear_wall_hole_projected_diameter_mm"],
-        );
-        assert!((slab - 16.0).abs() <= 2.0 * dx * 1e3, "slab {slab} mm");
-        assert!(
-            (projected - 10.0).abs() <= 2.0 * dx * 1e3,
-            "projected {projected} mm"
-        );
+    fn a_plate_bending_out_of_its_slab_is_open_in_the_slab_and_closed_in_projection() {
+        let (hole, bend) = (5e-3, 10e-3);
+        let rise = |r: f64| 2e-3 * ((bend - r) / (bend - hole)).max(0.0);
+        for (part, mid, name) in [(1, 0.4e-3, "bumper_hole"), (2, 60.4e-3, "rear_wall_hole")] {
+            let mut t = tracker();
+            let (mut p, dx) = plate_with_hole(part, hole, |r| mid + rise(r));
+            p.time = 40e-6;
+            t.record(&p.view());
+            let m = t.to_map();
+            let (slab, projected) = (
+                m[&format!("{name}_diameter_mm")],
+                m[&format!("{name}_projected_diameter_mm")],
+            );
+            assert!(
+                (slab - 16.0).abs() <= 2.0 * dx * 1e3,
+                "{name}: slab {slab} mm"
+            );
+            assert!(
+                (projected - 10.0).abs() <= 2.0 * dx * 1e3,
+                "{name}: projected {projected} mm"
+            );
+        }
     }
 
     #[test]
     fn a_broken_off_fragment_of_the_wall_on_its_axis_does_not_close_the_hole() {
         let mut t = tracker();
-        let (mut p, dx) = wall_with_hole(5e-3, |_| 60.4e-3);
+        let (mut p, dx) = plate_with_hole(2, 5e-3, |_| 60.4e-3);
         let cell_mass = 2700.0 * 8e-4 * dx * dx;
         // Four wall particles crossing the slab on the axis, more than closing the
         // innermost annulus.
