@@ -20,6 +20,48 @@ pub struct MieGruneisen {
     pub a: f64,
 }
 
+impl MieGruneisen {
+    /// The compression branch's reference curve p_ref(μ) = ρ0C²μ[1 + (1 − γ0/2)μ −
+    /// (a/2)μ²] / D(μ)² and its μ-derivative, `k` = ρ0C², with D clamped at
+    /// [`MIN_DENOMINATOR`].
+    #[inline]
+    fn compression_curve(&self, k: f64, mu: f64) -> (f64, f64) {
+        let mu1 = 1.0 + mu;
+        let mut den = 1.0
+            - (self.s1 - 1.0) * mu
+            - self.s2 * mu * mu / mu1
+            - self.s3 * mu * mu * mu / (mu1 * mu1);
+        let mut dden = -(self.s1 - 1.0)
+            - self.s2 * (mu * mu + 2.0 * mu) / (mu1 * mu1)
+            - self.s3 * (mu * mu * mu + 3.0 * mu * mu) / (mu1 * mu1 * mu1);
+        if den < MIN_DENOMINATOR || den.is_nan() {
+            den = MIN_DENOMINATOR;
+            dden = 0.0;
+        }
+        let num = 1.0 + (1.0 - 0.5 * self.gamma0) * mu - 0.5 * self.a * mu * mu;
+        let dnum = (1.0 - 0.5 * self.gamma0) - self.a * mu;
+        let den2 = den * den;
+        let p = k * mu * num / den2;
+        let dp = k * ((num + mu * dnum) / den2 - 2.0 * mu * num * dden / (den2 * den));
+        (p, dp)
+    }
+
+    /// The compression in (0, `mu`] at which the reference curve stops rising, for a `mu`
+    /// where it falls (bisection on the sign of its slope, which is ρ0C² > 0 at μ = 0).
+    fn compression_peak(&self, k: f64, mu: f64) -> f64 {
+        let (mut rising, mut falling) = (0.0, mu);
+        for _ in 0..60 {
+            let mid = 0.5 * (rising + falling);
+            if self.compression_curve(k, mid).1 >= 0.0 {
+                rising = mid;
+            } else {
+                falling = mid;
+            }
+        }
+        rising
+    }
+}
+
 /// Equation of state, chosen per material in the material library.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
@@ -75,6 +117,17 @@ impl Eos {
     /// The denominator is clamped at 1e-3, so compression beyond the fit's limit gives a
     /// huge but finite pressure.
     ///
+    /// With a > 0 the numerator's −(a/2)μ² wins at large compression: for Al 2024-T3
+    /// (S1 = 1.338, γ0 = 2, a = 0.48) the reference curve peaks at μ = 1.62 (231 GPa),
+    /// falls to zero at μ = 2.04 and turns negative, before the denominator's zero at
+    /// μ = 2.96. A pressure that falls as the material is compressed is thermodynamically
+    /// unstable (negative bulk modulus) and lets a particle collapse; in whipple-7.1
+    /// fine two rear-wall particles reached 8.5 and 10 ρ0 at zero pressure. The fit
+    /// holds to a few hundred GPa (Hugoniot μ ≈ 0.5 at 7 km/s Al on Al), so beyond the
+    /// curve's peak μ_p (where its slope changes sign) the reference curve continues
+    /// with the ambient bulk modulus: p_ref = p_ref(μ_p) + ρ0C²(μ − μ_p). Below the peak
+    /// the form is LS-DYNA's unchanged.
+    ///
     /// **Linear**: `P = Kμ` (no energy dependence).
     ///
     /// **Sound speed**: `c² = ∂P/∂ρ|e + (P/ρ²)·∂P/∂e|ρ` with analytic derivatives (quotient
@@ -98,26 +151,14 @@ impl Eos {
                 let e_vol = rho0 * specific_internal_energy;
                 let k = rho0 * mg.c * mg.c;
                 let gamma = mg.gamma0 + mg.a * mu;
-                // Reference-curve part p_ref(μ) and its μ-derivative.
                 let (p_ref, dp_ref) = if mu > 0.0 {
-                    let mu1 = 1.0 + mu;
-                    let mut den = 1.0
-                        - (mg.s1 - 1.0) * mu
-                        - mg.s2 * mu * mu / mu1
-                        - mg.s3 * mu * mu * mu / (mu1 * mu1);
-                    let mut dden = -(mg.s1 - 1.0)
-                        - mg.s2 * (mu * mu + 2.0 * mu) / (mu1 * mu1)
-                        - mg.s3 * (mu * mu * mu + 3.0 * mu * mu) / (mu1 * mu1 * mu1);
-                    if den < MIN_DENOMINATOR || den.is_nan() {
-                        den = MIN_DENOMINATOR;
-                        dden = 0.0;
+                    let (p, dp) = mg.compression_curve(k, mu);
+                    if dp >= 0.0 {
+                        (p, dp)
+                    } else {
+                        let peak = mg.compression_peak(k, mu);
+                        (mg.compression_curve(k, peak).0 + k * (mu - peak), k)
                     }
-                    let num = 1.0 + (1.0 - 0.5 * mg.gamma0) * mu - 0.5 * mg.a * mu * mu;
-                    let dnum = (1.0 - 0.5 * mg.gamma0) - mg.a * mu;
-                    let den2 = den * den;
-                    let p = k * mu * num / den2;
-                    let dp = k * ((num + mu * dnum) / den2 - 2.0 * mu * num * dden / (den2 * den));
-                    (p, dp)
                 } else {
                     (k * mu, k)
                 };
@@ -197,8 +238,8 @@ mod tests {
             assert!(s.sound_speed.is_finite() && s.sound_speed >= 53.28 * (1.0 - 1e-12));
         }
         // Beyond the denominator's zero the pressure is huge but finite. (Use a = 0: with
-        // the paper's a = 0.48 the numerator 1 + (1 − γ0/2)μ − (a/2)μ² changes sign first,
-        // at μ ≈ 2.07, and the cold term turns negative there; that is the LS-DYNA form.)
+        // the paper's a = 0.48 the curve peaks first, at μ ≈ 1.80, and continues from
+        // there with the ambient bulk modulus.)
         let no_a = Eos::MieGruneisen(MieGruneisen {
             a: 0.0,
             ..match al6061() {

@@ -146,6 +146,56 @@ fn analytic_sound_speed_matches_finite_difference_on_both_branches() {
     }
 }
 
+/// The LS-DYNA reference curve ρ0C²μ[1 + (1 − γ0/2)μ − (a/2)μ²]/D² with D unclamped.
+fn ls_dyna_cold(m: &MieGruneisen, rho0: f64, mu: f64) -> f64 {
+    let den = 1.0
+        - (m.s1 - 1.0) * mu
+        - m.s2 * mu * mu / (1.0 + mu)
+        - m.s3 * mu.powi(3) / (1.0 + mu).powi(2);
+    rho0 * m.c * m.c * mu * (1.0 + (1.0 - 0.5 * m.gamma0) * mu - 0.5 * m.a * mu * mu) / (den * den)
+}
+
+/// A pressure that falls under compression lets material collapse. Every library
+/// material's pressure rises with ρ at fixed e out to 10 ρ0, follows the LS-DYNA form
+/// up to its peak and continues from it without a jump.
+#[test]
+fn pressure_never_falls_under_compression() {
+    for (name, m) in common::library() {
+        let Eos::MieGruneisen(form) = &m.eos else {
+            continue;
+        };
+        for e in [0.0, 3e6] {
+            let mut last = f64::NEG_INFINITY;
+            let mut followed_the_form_to = 0.0;
+            for i in 0..=9000 {
+                let mu = i as f64 * 1e-3;
+                let p = m
+                    .eos
+                    .evaluate(m.density, m.density * (1.0 + mu), e)
+                    .pressure;
+                assert!(
+                    p >= last,
+                    "{name}, e = {e}: P falls from {last} to {p} at μ = {mu}"
+                );
+                let ls_dyna =
+                    ls_dyna_cold(form, m.density, mu) + (form.gamma0 + form.a * mu) * m.density * e;
+                if (p - ls_dyna).abs() <= 1e-12 * p.abs().max(1.0)
+                    && followed_the_form_to >= mu - 1.5e-3
+                {
+                    followed_the_form_to = mu;
+                }
+                last = p;
+            }
+            // Al 2024-T3's curve peaks at μ = 1.62, 6061-T6's at 1.80 (a = 0.48); copper's
+            // rises to its denominator's clamp near μ = 2.04.
+            assert!(
+                followed_the_form_to > 1.5,
+                "{name}: LS-DYNA form only to μ = {followed_the_form_to}"
+            );
+        }
+    }
+}
+
 #[test]
 fn sound_speed_floor_in_strong_expansion() {
     let al = common::material("Al6061-T6");
