@@ -8,8 +8,9 @@
 //! as central-difference FE codes take the strain increment on the mid-step
 //! configuration):
 //! - dρᵢ/dt = Σⱼ mⱼ vᵢⱼ·∇ᵢW (continuity, `sph.continuity = "mass"`, the default), or
-//!   −ρᵢ tr Lᵢ (`"volume"`; see `hvi_case::Continuity`)
-//! - Lᵢ = ∂v/∂x = Σⱼ (mⱼ/ρⱼ)(vⱼ − vᵢ) ⊗ ∇ᵢW
+//!   −ρᵢ tr Lᵢ (`"volume"` and `"denser_volume"`; see `hvi_case::Continuity`)
+//! - Lᵢ = ∂v/∂x = Σⱼ Vⱼ (vⱼ − vᵢ) ⊗ ∇ᵢW with the pair volume Vⱼ = mⱼ/ρⱼ, or
+//!   mⱼ/max(ρᵢ, ρⱼ) under `"denser_volume"`
 //! - Gᵢ = Σⱼ mⱼ (vⱼ − vᵢ) ⊗ ∇ᵢW, so that the stress work is deᵢ/dt = (σᵢ/ρᵢ²) : Gᵢ: summed
 //!   over particles it equals the work of the stress part of the pair forces exactly
 //!   (Libersky & Petschek 1991), and the solver evaluates it with the mid-step stress
@@ -91,6 +92,9 @@ pub struct PairConstants {
     /// The pair geometry is taken at xᵢⱼ + `relative_position_shift` vᵢⱼ (s): −½Δt in
     /// the deformation pass (the mid-step configuration x^{n−½}), 0 in the force pass.
     pub relative_position_shift: f64,
+    /// Each pair's volume in the velocity gradient is mⱼ/max(ρᵢ, ρⱼ) instead of mⱼ/ρⱼ
+    /// (`hvi_case::Continuity::DenserVolume`).
+    pub volume_at_denser_density: bool,
 }
 
 /// The geometry and the artificial parts of one pair: the viscous pressure Πᵢⱼ and the
@@ -244,7 +248,11 @@ fn particle_deformation<K: Kernel, const INTEGRAL: bool>(
         let m = dj.mass;
         let viscous_power = -p.viscous_pressure * (v[0] * g[0] + v[1] * g[1] + v[2] * g[2]);
         out.dissipation_rate -= 0.5 * m * (viscous_power + 0.5 * p.artificial_stress_power());
-        let w = m / dj.density;
+        let w = if k.volume_at_denser_density {
+            m / dj.density.max(di.density)
+        } else {
+            m / dj.density
+        };
         for a in 0..3 {
             for b in 0..3 {
                 out.velocity_gradient[a][b] -= w * v[a] * g[b];

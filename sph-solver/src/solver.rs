@@ -234,6 +234,7 @@ impl Solver {
             artificial_stress_on: settings.artificial_stress_epsilon > 0.0,
             reference_shape,
             relative_position_shift: 0.0,
+            volume_at_denser_density: settings.continuity == Continuity::DenserVolume,
             gradient_scale: match (settings.gradient_normalisation, settings.kernel) {
                 (GradientNormalisation::Lattice, KernelKind::CubicSpline) => {
                     1.0 / lattice_gradient_moment::<CubicSpline>(settings.h_factor)
@@ -531,7 +532,7 @@ impl Solver {
                                 *h *= 1.0 - dt * r.density_rate / (3.0 * *rho);
                                 *rho += dt * r.density_rate;
                             }
-                            Continuity::Volume => {
+                            Continuity::Volume | Continuity::DenserVolume => {
                                 let l = &r.velocity_gradient;
                                 let divergence = l[0][0] + l[1][1] + l[2][2];
                                 *h *= (dt * divergence / 3.0).exp();

@@ -176,6 +176,15 @@ pub enum Continuity {
     /// scale with its own density. The Whipple cases use it: there the spray of the
     /// bumper, at a tenth of ρ0, strikes the dense rear wall.
     Volume,
+    /// The volume form with each pair's volume taken at the denser of the two
+    /// densities, mⱼ/max(ρᵢ, ρⱼ), in the velocity gradient Lᵢ (so in the strain rate
+    /// too): dρᵢ/dt = ρᵢ Σⱼ mⱼ/max(ρᵢ, ρⱼ) vᵢⱼ·∇ᵢW, integrated as `Volume` is. For a
+    /// light particle among dense ones it is the volume form, for a dense particle among
+    /// light ones the mass form, in uniform material both. The volume form fails the
+    /// dense particle: a neighbour at a tenth of ρ0 counts ten times its share of the
+    /// volume, and in whipple-7.1 fine a rear-wall particle passed by spray at 0.08 ρ0
+    /// was compressed to 10 ρ0.
+    DenserVolume,
 }
 
 impl Default for SphSettings {
