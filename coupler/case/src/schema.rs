@@ -166,15 +166,15 @@ pub enum Continuity {
     /// neighbour changes ρᵢ by mⱼ ΔWᵢⱼ whatever ρᵢ is, so a particle of a small fraction of
     /// ρ0 that passes dense particles while h changes can lose more than it has: the
     /// gains on approach and the losses on the way out, taken at different h, do not
-    /// cancel. The default: the Sibeaud validation is set against it.
+    /// cancel. The default, for the verification cases of uniform density.
     #[default]
     Mass,
     /// dρᵢ/dt = −ρᵢ tr Lᵢ = ρᵢ Σⱼ (mⱼ/ρⱼ) vᵢⱼ·∇ᵢW (Colagrossi & Landrini 2003, the form for
     /// large density ratios), integrated exactly over the step at constant L:
     /// ρ ← ρ exp(−Δt tr L), h ← h exp(Δt tr L / 3). A neighbour changes ln ρᵢ by its
     /// volume fraction, so the density stays positive and a light particle's changes
-    /// scale with its own density. The Whipple cases use it: there the spray of the
-    /// bumper, at a tenth of ρ0, strikes the dense rear wall.
+    /// scale with its own density; a dense particle's, though, scale with its light
+    /// neighbours' large volumes (see `DenserVolume`).
     Volume,
     /// The volume form with each pair's volume taken at the denser of the two
     /// densities, mⱼ/max(ρᵢ, ρⱼ), in the velocity gradient Lᵢ (so in the strain rate
@@ -183,7 +183,7 @@ pub enum Continuity {
     /// light ones the mass form, in uniform material both. The volume form fails the
     /// dense particle: a neighbour at a tenth of ρ0 counts ten times its share of the
     /// volume, and in whipple-7.1 fine a rear-wall particle passed by spray at 0.08 ρ0
-    /// was compressed to 10 ρ0.
+    /// was compressed to 10 ρ0. The Sibeaud and Whipple cases use it.
     DenserVolume,
 }
 
