@@ -310,20 +310,12 @@ impl Measurement {
                     for (name, hole) in [
                         ("bumper_hole", &s.bumper),
                         ("bumper_hole_projected", &s.bumper_projected),
+                        ("rear_wall_hole", &s.rear_wall),
+                        ("rear_wall_hole_projected", &s.rear_wall_projected),
                     ] {
                         if let Some(d) = hole.diameter_mm {
                             report.add_diagnostic(format!("{name}_diameter_mm_at_{t:.1}_us"), d);
                         }
-                    }
-                    if let Some(d) = s.rear_wall.diameter_mm {
-                        report
-                            .add_diagnostic(format!("rear_wall_hole_diameter_mm_at_{t:.1}_us"), d);
-                    }
-                    if let Some(d) = s.rear_wall_projected.diameter_mm {
-                        report.add_diagnostic(
-                            format!("rear_wall_hole_projected_diameter_mm_at_{t:.1}_us"),
-                            d,
-                        );
                     }
                 }
             }
