@@ -21,9 +21,16 @@
 //! - Primary cloud: the material between the bumper's rear face and the rear wall's
 //!   front face, at the last frame before its front (the `1 − tail_fraction` axial
 //!   mass quantile) reaches the rear wall: `primary_mass_fraction_above_90pct_velocity`
-//!   (share of its mass faster than 0.9 of the impact speed along the axis), and
+//!   (share of its mass faster than 0.9 of the impact speed along the axis),
 //!   `projectile_lead_mm`, the front of the projectile's material minus the front of
-//!   the bumper's (both the same mass quantile; positive: the projectile leads).
+//!   the bumper's (both the same mass quantile; positive: the projectile leads), and of
+//!   the projectile's material alone `primary_projectile_mass_fraction_above_90pct_velocity`
+//!   and its mass-weighted mean axial velocity `primary_projectile_velocity_m_s` (the
+//!   residual velocity). REFERENCE.md does not say whether the paper's "> 80 % above
+//!   90 %" at 2.9 km/s counts all the cloud or the projectile's material only, so both
+//!   are reported. Momentum bounds the second: a plug of bumper of the sphere's
+//!   cross-section, carried along, holds the pair at v / (1 + 3t/2d), 0.81 v for a 5 mm
+//!   sphere on 0.8 mm.
 //! - Secondary cloud: the material behind the rear wall's rear face at the last
 //!   frame: `secondary_mass_fraction_above_90pct_velocity`.
 //! - Hole growth: `rear_wall_hole_final_time_us`, the first frame time from which the
@@ -64,6 +71,12 @@ pub struct PrimaryCloud {
     pub fast_fraction: Option<f64>,
     /// Front of the projectile's material minus the bumper's (m).
     pub projectile_lead_m: Option<f64>,
+    /// Share of the projectile's material in the cloud faster than 0.9 of the impact speed.
+    #[serde(default)]
+    pub projectile_fast_fraction: Option<f64>,
+    /// Mass-weighted mean axial velocity of the projectile's material in the cloud (m/s).
+    #[serde(default)]
+    pub projectile_velocity_m_s: Option<f64>,
 }
 
 /// Gathers the Whipple metrics over the frames of a run.
@@ -156,6 +169,7 @@ impl WhippleTracker {
         let limit = FAST_VELOCITY_FRACTION * self.bumper.impact_speed;
         let q = 1.0 - self.settings.tail_fraction;
         let mut primary = Vec::new();
+        let mut primary_projectile = Vec::new();
         let mut by_part: [Vec<(f64, f64)>; 2] = [Vec::new(), Vec::new()];
         let mut secondary = Vec::new();
         for i in 0..view.len() {
@@ -173,6 +187,9 @@ impl WhippleTracker {
             }
             if z < wall {
                 primary.push((v, m));
+                if view.part[i] == self.projectile_part {
+                    primary_projectile.push((v, m));
+                }
             } else if z > self.rear_wall.rear_face {
                 secondary.push((v, m));
             }
@@ -194,11 +211,16 @@ impl WhippleTracker {
             (Some(p), Some(b)) => Some(p - b),
             _ => None,
         };
+        let projectile_mass: f64 = primary_projectile.iter().map(|s| s.1).sum();
         self.primary = Some(PrimaryCloud {
             time_s: view.time,
             mass_kg: primary.iter().map(|s| s.1).sum(),
             fast_fraction: fast_share(&primary, limit),
             projectile_lead_m: lead,
+            projectile_fast_fraction: fast_share(&primary_projectile, limit),
+            projectile_velocity_m_s: (projectile_mass > 0.0).then(|| {
+                primary_projectile.iter().map(|s| s.0 * s.1).sum::<f64>() / projectile_mass
+            }),
         });
     }
 
@@ -257,6 +279,11 @@ impl WhippleTracker {
                 p.fast_fraction,
             );
             put("projectile_lead_mm", p.projectile_lead_m.map(|l| l * 1e3));
+            put(
+                "primary_projectile_mass_fraction_above_90pct_velocity",
+                p.projectile_fast_fraction,
+            );
+            put("primary_projectile_velocity_m_s", p.projectile_velocity_m_s);
             put("primary_cloud_time_us", Some(p.time_s * 1e6));
         }
         put(
@@ -317,6 +344,8 @@ mod tests {
         let primary = *t.primary().expect("a primary cloud");
         assert_eq!(primary.fast_fraction, Some(0.25));
         assert!(primary.projectile_lead_m.is_some_and(|l| l > 0.0));
+        assert_eq!(primary.projectile_fast_fraction, Some(1.0));
+        assert_eq!(primary.projectile_velocity_m_s, Some(6800.0));
         // Later the front is past the wall: the primary cloud stays the earlier one.
         let mut q = Particles::default();
         q.push(0, [0.0, 0.0, 61e-3], [0.0, 0.0, 6800.0], 1e-6, 2e-4);
