@@ -4,7 +4,7 @@
 //! Indices: `particle` indexes the particle participant's candidate records, `node`
 //! the structure's interface node records, both in the order of their `Interface`
 //! messages (ascending id).
-use crate::geometry::{FaceGrid, Vec3, area, dot, norm, project, shape, sub};
+use crate::geometry::{FaceGrid, Projection, Vec3, area, dot, norm, project, shape, sub};
 
 /// Why an interface cannot be set up.
 #[derive(Debug, thiserror::Error)]
@@ -272,6 +272,15 @@ impl Bonded {
 /// along the face normal; no adhesion. A face with a corner node without mass (every
 /// element at that node turned into particles by the hybrid zone) is gone: it takes no
 /// contact, which would push on a node that cannot answer.
+///
+/// The particle must lie over the face: its closest point is inside the face, or, where
+/// that point is on the face's edge, the particle is at most 45° off the normal
+/// ([`over_the_face`]). A particle beside a free edge, level with the face (the rim of a
+/// crater whose elements eroded or turned into particles, the inner edge of an FE ring
+/// round an SPH zone), is within `thickness` of that edge. Its normal gap would read
+/// the full `thickness`, and the spring, stiff enough to stop a particle within the
+/// contact layer, would throw it along the normal. On `hybrid-plate` such pairs stored
+/// up to 7 J in a single step, against 51 J of impact energy.
 #[derive(Clone, Debug)]
 pub struct Contact {
     pub particles: Vec<usize>,
@@ -313,7 +322,9 @@ impl Contact {
                 .near(p)
                 .iter()
                 .map(|&f| (f as usize, project(&corners[f as usize], p)))
-                .filter(|(_, pr)| pr.distance <= self.thickness)
+                .filter(|(_, pr)| {
+                    pr.distance <= self.thickness && over_the_face(p, pr, self.thickness)
+                })
                 .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance).then(a.0.cmp(&b.0)));
             let Some((f, pr)) = best else { continue };
             let gap = dot(sub(p, pr.point), pr.normal) - self.thickness;
@@ -363,6 +374,18 @@ pub fn total_area(faces: &Faces, positions: &[Vec3]) -> f64 {
     (0..faces.nodes.len())
         .map(|f| area(&faces.corners(f, positions)))
         .sum()
+}
+
+/// Whether `p` lies over the face it projects onto as `pr`: the offset from the closest
+/// point along the face (zero where that point is inside the face, up to round-off of
+/// the projection, which `1e-3 · thickness` allows) is at most the offset along the
+/// outward normal. So a particle beyond an edge counts within 45° of the normal, which
+/// also covers the wedge over a convex fold between two faces up to 90°.
+fn over_the_face(p: Vec3, pr: &Projection, thickness: f64) -> bool {
+    let offset = sub(p, pr.point);
+    let along = dot(offset, pr.normal);
+    let lateral = norm(sub(offset, pr.normal.map(|n| n * along)));
+    lateral <= (1e-3 * thickness).max(along)
 }
 
 #[cfg(test)]
@@ -425,6 +448,44 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("interfaces[2]") && err.contains("42") && err.contains("bar.zmin"));
+    }
+
+    #[test]
+    fn only_a_particle_over_the_face_is_in_contact_not_one_beside_its_edge() {
+        let (faces, x) = square();
+        let contact = Contact {
+            particles: vec![0, 1, 2, 3],
+            faces,
+            thickness: 0.1,
+            stiffness_scale: 0.1,
+            damping: 0.0,
+        };
+        let state = State {
+            // Beside the edge x = 1 level with the face; just beyond the edge above it;
+            // behind the face's inside (an overshoot of the contact layer); beside the
+            // edge below the face.
+            particle_position: &[
+                [1.05, 0.5, 0.0],
+                [1.02, 0.5, 0.05],
+                [0.5, 0.5, -0.02],
+                [1.03, 0.5, -0.02],
+            ],
+            particle_velocity: &[[0.0; 3]; 4],
+            particle_mass: &[1.0; 4],
+            node_position: &x,
+            node_velocity: &[[0.0; 3]; 4],
+            node_mass: &[f64::INFINITY; 4],
+        };
+        let mut fp = vec![[0.0; 3]; 4];
+        let mut fnode = vec![[0.0; 3]; 4];
+        let step = contact.add_forces(1e-3, &state, &mut fp, &mut fnode);
+        assert_eq!(step.pairs, 2);
+        assert_eq!(fp[0], [0.0; 3]);
+        assert_eq!(fp[3], [0.0; 3]);
+        // k = 1e5 N/m: gap 0.05 m over the edge, 0.12 m behind the inside.
+        assert!((fp[1][2] - 5e3).abs() < 1e-9, "{:?}", fp[1]);
+        assert!((fp[2][2] - 1.2e4).abs() < 1e-9, "{:?}", fp[2]);
+        assert!((step.max_gap - 0.12).abs() < 1e-12);
     }
 
     #[test]
