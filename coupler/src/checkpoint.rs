@@ -57,6 +57,8 @@ pub struct LoopState {
     pub dt_prev: f64,
     /// Time of the next `history.csv` row (s).
     pub next_history: f64,
+    /// Each contact interface's engaged particles, ascending (see [`crate::interface::Contact`]).
+    pub contact_engaged: Vec<Vec<usize>>,
     /// What the run measured so far (its wall-clock times are not kept).
     pub run: CoupledRun,
 }

@@ -4,6 +4,8 @@
 //! Indices: `particle` indexes the particle participant's candidate records, `node`
 //! the structure's interface node records, both in the order of their `Interface`
 //! messages (ascending id).
+use std::collections::BTreeSet;
+
 use crate::geometry::{FaceGrid, Projection, Vec3, area, dot, norm, project, shape, sub};
 
 /// Why an interface cannot be set up.
@@ -281,6 +283,12 @@ impl Bonded {
 /// the full `thickness`, and the spring, stiff enough to stop a particle within the
 /// contact layer, would throw it along the normal. On `hybrid-plate` such pairs stored
 /// up to 7 J in a single step, against 51 J of impact energy.
+///
+/// A particle with its centre behind the face is pushed only if it entered the contact
+/// layer from the outside and has stayed in it since (`engaged`): one that reaches the
+/// back of a face from inside the plate, through a crater wall that has no contact
+/// faces, is not material arriving at the surface, and its gap (up to twice the
+/// thickness) would again store energy no motion paid for.
 #[derive(Clone, Debug)]
 pub struct Contact {
     pub particles: Vec<usize>,
@@ -289,11 +297,14 @@ pub struct Contact {
     pub thickness: f64,
     pub stiffness_scale: f64,
     pub damping: f64,
+    /// The particles (indices into the particle arrays) that entered the contact layer
+    /// from the outside of a face and have not left it since.
+    pub engaged: BTreeSet<usize>,
 }
 
 impl Contact {
     pub fn add_forces(
-        &self,
+        &mut self,
         dt: f64,
         state: &State<'_>,
         particle_force: &mut [Vec3],
@@ -326,8 +337,17 @@ impl Contact {
                     pr.distance <= self.thickness && over_the_face(p, pr, self.thickness)
                 })
                 .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance).then(a.0.cmp(&b.0)));
-            let Some((f, pr)) = best else { continue };
-            let gap = dot(sub(p, pr.point), pr.normal) - self.thickness;
+            let Some((f, pr)) = best else {
+                self.engaged.remove(&i);
+                continue;
+            };
+            let along = dot(sub(p, pr.point), pr.normal);
+            if along > 0.0 {
+                self.engaged.insert(i);
+            } else if !self.engaged.contains(&i) {
+                continue;
+            }
+            let gap = along - self.thickness;
             if gap >= 0.0 {
                 continue;
             }
@@ -453,12 +473,14 @@ mod tests {
     #[test]
     fn only_a_particle_over_the_face_is_in_contact_not_one_beside_its_edge() {
         let (faces, x) = square();
-        let contact = Contact {
+        let mut contact = Contact {
             particles: vec![0, 1, 2, 3],
             faces,
             thickness: 0.1,
             stiffness_scale: 0.1,
             damping: 0.0,
+            // Particle 2 came in from the outside.
+            engaged: BTreeSet::from([2]),
         };
         let state = State {
             // Beside the edge x = 1 level with the face; just beyond the edge above it;
@@ -489,14 +511,57 @@ mod tests {
     }
 
     #[test]
+    fn a_particle_behind_a_face_is_pushed_only_if_it_came_from_the_outside() {
+        let (faces, x) = square();
+        let mut contact = Contact {
+            particles: vec![0, 1],
+            faces,
+            thickness: 0.1,
+            stiffness_scale: 0.1,
+            damping: 0.0,
+            engaged: BTreeSet::new(),
+        };
+        let mut forces = |positions: &[Vec3]| {
+            let state = State {
+                particle_position: positions,
+                particle_velocity: &[[0.0; 3]; 2],
+                particle_mass: &[1.0; 2],
+                node_position: &x,
+                node_velocity: &[[0.0; 3]; 4],
+                node_mass: &[f64::INFINITY; 4],
+            };
+            let mut fp = vec![[0.0; 3]; 2];
+            let mut fnode = vec![[0.0; 3]; 4];
+            contact.add_forces(1e-3, &state, &mut fp, &mut fnode);
+            fp
+        };
+        // Particle 0 enters the layer from the front, particle 1 appears behind the face.
+        let fp = forces(&[[0.5, 0.5, 0.05], [0.3, 0.3, -0.05]]);
+        assert!(fp[0][2] > 0.0 && fp[1] == [0.0; 3], "{fp:?}");
+        // Particle 0 overshoots the face: still pushed, by its whole gap.
+        let fp = forces(&[[0.5, 0.5, -0.01], [0.3, 0.3, -0.05]]);
+        assert!(
+            (fp[0][2] - 1.1e4).abs() < 1e-9 && fp[1] == [0.0; 3],
+            "{fp:?}"
+        );
+        // Once out of the layer (through the back), it is free; back in from behind,
+        // it is not pushed.
+        let fp = forces(&[[0.5, 0.5, -0.3], [0.3, 0.3, -0.05]]);
+        assert_eq!(fp, vec![[0.0; 3]; 2]);
+        let fp = forces(&[[0.5, 0.5, -0.05], [0.3, 0.3, -0.05]]);
+        assert_eq!(fp, vec![[0.0; 3]; 2]);
+    }
+
+    #[test]
     fn contact_forces_are_equal_and_opposite_and_push_out() {
         let (faces, x) = square();
-        let contact = Contact {
+        let mut contact = Contact {
             particles: vec![0],
             faces,
             thickness: 0.1,
             stiffness_scale: 0.1,
             damping: 0.0,
+            engaged: BTreeSet::new(),
         };
         let state = State {
             particle_position: &[[0.5, 0.5, 0.05]],

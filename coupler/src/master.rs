@@ -6,7 +6,7 @@
 //!
 //! With [`MasterOptions::checkpoint`] the loop writes coupled checkpoints, and
 //! given a [`Restart`] it continues from one (see [`crate::checkpoint`]).
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::sync::Arc;
@@ -341,6 +341,7 @@ fn set_up(
                         thickness: p.tolerance.unwrap_or(0.5 * spacing),
                         stiffness_scale: p.stiffness_scale,
                         damping: p.damping,
+                        engaged: BTreeSet::new(),
                     });
                 }
             }
@@ -510,6 +511,7 @@ pub fn run(
         mut damped,
         mut dt_prev,
         mut next_history,
+        contact_engaged,
         run: _,
     } = match restart {
         Some(r) => {
@@ -542,6 +544,9 @@ pub fn run(
         }
         None => LoopState::default(),
     };
+    for (c, engaged) in coupling.contact.iter_mut().zip(contact_engaged) {
+        c.engaged = engaged.into_iter().collect();
+    }
     let start_time = time;
     let mut cadence = Cadence::new(options.checkpoint.every, time);
     let checkpoint_messages = match (&cadence, output.as_deref()) {
@@ -583,6 +588,11 @@ pub fn run(
                 damped,
                 dt_prev,
                 next_history,
+                contact_engaged: coupling
+                    .contact
+                    .iter()
+                    .map(|c| c.engaged.iter().copied().collect())
+                    .collect(),
                 run: run.clone(),
             };
             crate::checkpoint::write(loaded, o, &state)?;
@@ -633,7 +643,7 @@ pub fn run(
             penalty.stored += s.stored;
             penalty.damping_power += s.damping_power;
         }
-        for c in &coupling.contact {
+        for c in &mut coupling.contact {
             let s = c.add_forces(dt, &state, &mut particle_force, &mut node_force);
             run.max_penetration = run.max_penetration.max(s.max_gap);
             if s.pairs > 0 && run.first_contact.is_none() {

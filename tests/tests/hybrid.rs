@@ -85,13 +85,13 @@ fn eroding_hybrid_elements_become_particles_with_mass_and_momentum_conserved() {
     let _ = std::fs::remove_dir_all(shm);
 }
 
-/// (d) of the hybrid-zone brief. Measured: 16.8 % (27 % before contact took only
-/// particles over a face; the same case with plain erosion, `hybrid = false`: 8.3 %).
-/// What is left is mostly one step at 0.42 µs: +12 % as 4 contact pairs appear. They are
-/// probably particles that reached the plate's inside through the crater wall, which has
-/// no contact faces, and are caught behind a top face (not checked frame by frame).
+/// (d) of the hybrid-zone brief. Measured: 4.2 % (the same case with plain erosion,
+/// `hybrid = false`: 8.3 %). It was 27 % while contact caught particles beside a
+/// crater's rim and 16.8 % while it caught particles behind a face that had not come in
+/// from the outside (see `Contact` in `coupler/src/interface.rs`). Most of what is left
+/// builds up as the first 12 pairs load their springs (+3.9 % in 4 steps at 0.08 µs).
 #[test]
-#[ignore = "the hybrid plate's energy balance is off by 16.8 %, not within 2 %"]
+#[ignore = "the hybrid plate's energy balance is off by 4.2 %, not within 2 %"]
 fn the_hybrid_plate_keeps_its_energy_accounted_within_two_percent() {
     let out = run("threads");
     let m = metrics(&out);
