@@ -426,6 +426,38 @@ mod tests {
         )
     }
 
+    /// Contact of `particles` with the unit square, thickness 0.1 m, k = 1e5 N/m for a
+    /// 1 kg particle at dt = 1 ms against the rigid square.
+    fn square_contact(particles: usize, engaged: &[usize]) -> (Contact, Vec<Vec3>) {
+        let (faces, x) = square();
+        let contact = Contact {
+            particles: (0..particles).collect(),
+            faces,
+            thickness: 0.1,
+            stiffness_scale: 0.1,
+            damping: 0.0,
+            engaged: engaged.iter().copied().collect(),
+        };
+        (contact, x)
+    }
+
+    /// Contact forces on 1 kg particles at rest at `positions` against the rigid square.
+    fn push(contact: &mut Contact, x: &[Vec3], positions: &[Vec3]) -> (Vec<Vec3>, PenaltyStep) {
+        let n = positions.len();
+        let state = State {
+            particle_position: positions,
+            particle_velocity: &vec![[0.0; 3]; n],
+            particle_mass: &vec![1.0; n],
+            node_position: x,
+            node_velocity: &[[0.0; 3]; 4],
+            node_mass: &[f64::INFINITY; 4],
+        };
+        let mut fp = vec![[0.0; 3]; n];
+        let mut fnode = vec![[0.0; 3]; 4];
+        let step = contact.add_forces(1e-3, &state, &mut fp, &mut fnode);
+        (fp, step)
+    }
+
     #[test]
     fn tied_mapping_conserves_mass_and_force_and_interpolates_velocity() {
         let (faces, x) = square();
@@ -472,35 +504,21 @@ mod tests {
 
     #[test]
     fn only_a_particle_over_the_face_is_in_contact_not_one_beside_its_edge() {
-        let (faces, x) = square();
-        let mut contact = Contact {
-            particles: vec![0, 1, 2, 3],
-            faces,
-            thickness: 0.1,
-            stiffness_scale: 0.1,
-            damping: 0.0,
-            // Particle 2 came in from the outside.
-            engaged: BTreeSet::from([2]),
-        };
-        let state = State {
-            // Beside the edge x = 1 level with the face; just beyond the edge above it;
-            // behind the face's inside (an overshoot of the contact layer); beside the
-            // edge below the face.
-            particle_position: &[
+        // Particle 2 came in from the outside.
+        let (mut contact, x) = square_contact(4, &[2]);
+        // Beside the edge x = 1 level with the face; just beyond the edge above it;
+        // behind the face's inside (an overshoot of the contact layer); beside the edge
+        // below the face.
+        let (fp, step) = push(
+            &mut contact,
+            &x,
+            &[
                 [1.05, 0.5, 0.0],
                 [1.02, 0.5, 0.05],
                 [0.5, 0.5, -0.02],
                 [1.03, 0.5, -0.02],
             ],
-            particle_velocity: &[[0.0; 3]; 4],
-            particle_mass: &[1.0; 4],
-            node_position: &x,
-            node_velocity: &[[0.0; 3]; 4],
-            node_mass: &[f64::INFINITY; 4],
-        };
-        let mut fp = vec![[0.0; 3]; 4];
-        let mut fnode = vec![[0.0; 3]; 4];
-        let step = contact.add_forces(1e-3, &state, &mut fp, &mut fnode);
+        );
         assert_eq!(step.pairs, 2);
         assert_eq!(fp[0], [0.0; 3]);
         assert_eq!(fp[3], [0.0; 3]);
@@ -512,29 +530,8 @@ mod tests {
 
     #[test]
     fn a_particle_behind_a_face_is_pushed_only_if_it_came_from_the_outside() {
-        let (faces, x) = square();
-        let mut contact = Contact {
-            particles: vec![0, 1],
-            faces,
-            thickness: 0.1,
-            stiffness_scale: 0.1,
-            damping: 0.0,
-            engaged: BTreeSet::new(),
-        };
-        let mut forces = |positions: &[Vec3]| {
-            let state = State {
-                particle_position: positions,
-                particle_velocity: &[[0.0; 3]; 2],
-                particle_mass: &[1.0; 2],
-                node_position: &x,
-                node_velocity: &[[0.0; 3]; 4],
-                node_mass: &[f64::INFINITY; 4],
-            };
-            let mut fp = vec![[0.0; 3]; 2];
-            let mut fnode = vec![[0.0; 3]; 4];
-            contact.add_forces(1e-3, &state, &mut fp, &mut fnode);
-            fp
-        };
+        let (mut contact, x) = square_contact(2, &[]);
+        let mut forces = |positions: &[Vec3]| push(&mut contact, &x, positions).0;
         // Particle 0 enters the layer from the front, particle 1 appears behind the face.
         let fp = forces(&[[0.5, 0.5, 0.05], [0.3, 0.3, -0.05]]);
         assert!(fp[0][2] > 0.0 && fp[1] == [0.0; 3], "{fp:?}");
@@ -554,15 +551,7 @@ mod tests {
 
     #[test]
     fn contact_forces_are_equal_and_opposite_and_push_out() {
-        let (faces, x) = square();
-        let mut contact = Contact {
-            particles: vec![0],
-            faces,
-            thickness: 0.1,
-            stiffness_scale: 0.1,
-            damping: 0.0,
-            engaged: BTreeSet::new(),
-        };
+        let (mut contact, x) = square_contact(1, &[]);
         let state = State {
             particle_position: &[[0.5, 0.5, 0.05]],
             particle_velocity: &[[0.0, 0.0, -1.0]],
