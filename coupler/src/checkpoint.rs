@@ -8,7 +8,7 @@
 //!   master sends it [`MessageKind::Checkpoint`](hvi_protocol::MessageKind::Checkpoint)
 //!   naming its output folder (see [`hvi_protocol::Participant::checkpoint`]);
 //! - `OUT/checkpoint.bin` (solver `coupled`): the master's loop state ([`LoopState`]:
-//!   time, step, the previous step, the dampers' dissipated energy, the next history
+//!   time, step, the previous step, the energy the penalty interfaces spent, the next history
 //!   time and the run's measurements, [`CoupledRun`] without its wall-clock times) and
 //!   the lengths of `history.csv` and `interface.csv` ([`OutputMark`]).
 //!
@@ -51,14 +51,16 @@ pub struct LoopState {
     pub time: f64,
     /// Steps completed.
     pub step: u64,
-    /// Energy the penalty dampers dissipated so far (J).
-    pub damped: f64,
+    /// Energy the penalty interfaces spent so far: damper dissipation and springs
+    /// released when their face went away (J).
+    pub spent: f64,
     /// The last step (s).
     pub dt_prev: f64,
     /// Time of the next `history.csv` row (s).
     pub next_history: f64,
-    /// Each contact interface's engaged particles, ascending (see [`crate::interface::Contact`]).
-    pub contact_engaged: Vec<Vec<usize>>,
+    /// Each contact interface's engaged particles, ascending, with their springs (see
+    /// [`crate::interface::Contact`]).
+    pub contact_engaged: Vec<Vec<(usize, crate::interface::Engagement)>>,
     /// What the run measured so far (its wall-clock times are not kept).
     pub run: CoupledRun,
 }

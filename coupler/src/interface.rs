@@ -4,7 +4,9 @@
 //! Indices: `particle` indexes the particle participant's candidate records, `node`
 //! the structure's interface node records, both in the order of their `Interface`
 //! messages (ascending id).
-use std::collections::BTreeSet;
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
 
 use crate::geometry::{FaceGrid, Projection, Vec3, area, dot, norm, project, shape, sub};
 
@@ -163,15 +165,20 @@ impl Tied {
     }
 }
 
-/// Penalty spring constants for one step: k = scale · m* / dt² with m* the reduced mass
-/// of particle and face point (an infinite mass for a rigid face), so the spring's
-/// ω dt = √scale stays far inside the central-difference limit 2; c = 2ζ √(k m*).
-fn spring(scale: f64, damping: f64, dt: f64, particle_mass: f64, face_mass: f64) -> (f64, f64) {
-    let reduced = if face_mass.is_finite() {
+/// The reduced mass m* of particle and face point (the particle's for a rigid face, of
+/// infinite mass) (kg).
+fn reduced_mass(particle_mass: f64, face_mass: f64) -> f64 {
+    if face_mass.is_finite() {
         particle_mass * face_mass / (particle_mass + face_mass)
     } else {
         particle_mass
-    };
+    }
+}
+
+/// Penalty spring constants for one step: k = scale · m* / dt², so the spring's
+/// ω dt = √scale stays far inside the central-difference limit 2; c = 2ζ √(k m*).
+fn spring(scale: f64, damping: f64, dt: f64, particle_mass: f64, face_mass: f64) -> (f64, f64) {
+    let reduced = reduced_mass(particle_mass, face_mass);
     let k = scale * reduced / (dt * dt);
     (k, 2.0 * damping * (k * reduced).sqrt())
 }
@@ -198,6 +205,9 @@ pub struct PenaltyStep {
     pub stored: f64,
     /// Power of the dampers, c ġ² summed (W): their dissipation is this times dt.
     pub damping_power: f64,
+    /// Energy of the springs whose face went away since the last step (J): what they
+    /// held at their last evaluation, which no motion can give back.
+    pub released: f64,
 }
 
 fn interpolate(s: &Attachment, values: &[Vec3]) -> Vec3 {
@@ -289,6 +299,22 @@ impl Bonded {
 /// back of a face from inside the plate, through a crater wall that has no contact
 /// faces, is not material arriving at the surface, and its gap (up to twice the
 /// thickness) would again store energy no motion paid for.
+///
+/// A pair's spring stiffness is fixed when its particle engages, k = scale · m* / dt²
+/// at that step, and kept until it leaves the layer. The stored energy ½ k g² is part
+/// of the energy balance, and a stiffness that followed the step would change it with
+/// no force doing work: when the impact shrinks the step (on `hybrid-plate` from 6.3 to
+/// 2.9 ns while the first pairs load), k grows 4.7-fold under a compressed spring,
+/// which then pushes back more than it took (+3.9 % of the impact energy in 8 steps).
+/// With k fixed and the step shrinking, ω dt only falls; should the step grow past
+/// 1/√scale times its engagement value, k is held at m*/dt² (ω dt = 1) for stability.
+///
+/// A face goes away when an element under it erodes or the hybrid zone turns it into
+/// particles (a corner node is left without mass). The
+/// springs still pressing on it held ½ k g² at their last evaluation, and nothing can
+/// take that back into motion: it is booked as [`PenaltyStep::released`], as an eroded
+/// element's energy is booked as eroded, and the particle is free. On `hybrid-plate`
+/// these springs held up to 0.54 J at a conversion, against 51 J of impact energy.
 #[derive(Clone, Debug)]
 pub struct Contact {
     pub particles: Vec<usize>,
@@ -299,7 +325,18 @@ pub struct Contact {
     pub damping: f64,
     /// The particles (indices into the particle arrays) that entered the contact layer
     /// from the outside of a face and have not left it since.
-    pub engaged: BTreeSet<usize>,
+    pub engaged: BTreeMap<usize, Engagement>,
+}
+
+/// A particle's spring in a [`Contact`], from the step it entered the contact layer.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Engagement {
+    /// Spring stiffness fixed at engagement (N/m).
+    pub stiffness: f64,
+    /// The face (index into the contact's faces) it pressed on at its last evaluation.
+    pub face: usize,
+    /// Energy the spring held at its last evaluation, ½ k g² (J).
+    pub stored: f64,
 }
 
 impl Contact {
@@ -310,18 +347,23 @@ impl Contact {
         particle_force: &mut [Vec3],
         node_force: &mut [Vec3],
     ) -> PenaltyStep {
-        let live: Vec<usize> = (0..self.faces.nodes.len())
-            .filter(|&f| {
-                self.faces.nodes[f]
-                    .iter()
-                    .all(|&n| state.node_mass[n] > 0.0)
-            })
-            .collect();
+        let alive = |f: usize| {
+            self.faces.nodes[f]
+                .iter()
+                .all(|&n| state.node_mass[n] > 0.0)
+        };
+        let live: Vec<usize> = (0..self.faces.nodes.len()).filter(|&f| alive(f)).collect();
         let corners: Vec<[Vec3; 4]> = live
             .iter()
             .map(|&f| self.faces.corners(f, state.node_position))
             .collect();
         let mut step = PenaltyStep::default();
+        self.engaged.retain(|_, e| {
+            if !alive(e.face) {
+                step.released += e.stored;
+            }
+            alive(e.face)
+        });
         if corners.is_empty() {
             return step;
         }
@@ -342,28 +384,29 @@ impl Contact {
                 continue;
             };
             let along = dot(sub(p, pr.point), pr.normal);
-            if along > 0.0 {
-                self.engaged.insert(i);
-            } else if !self.engaged.contains(&i) {
-                continue;
-            }
-            let gap = along - self.thickness;
-            if gap >= 0.0 {
-                continue;
-            }
             let s = Attachment {
                 particle: i,
                 nodes: self.faces.nodes[live[f]],
                 weights: shape(pr.xi, pr.eta),
                 offset: [0.0; 3],
             };
-            let (k, c) = spring(
-                self.stiffness_scale,
-                self.damping,
-                dt,
-                state.particle_mass[i],
-                face_mass(&s, state.node_mass),
-            );
+            let reduced = reduced_mass(state.particle_mass[i], face_mass(&s, state.node_mass));
+            let engaged = if along > 0.0 {
+                self.engaged.entry(i).or_insert(Engagement {
+                    stiffness: self.stiffness_scale * reduced / (dt * dt),
+                    face: live[f],
+                    stored: 0.0,
+                })
+            } else if let Some(e) = self.engaged.get_mut(&i) {
+                e
+            } else {
+                continue;
+            };
+            let gap = along - self.thickness;
+            let k = engaged.stiffness.min(reduced / (dt * dt));
+            engaged.face = live[f];
+            engaged.stored = 0.5 * k * gap * gap;
+            let c = 2.0 * self.damping * (k * reduced).sqrt();
             let rate = dot(
                 sub(
                     state.particle_velocity[i],
@@ -380,7 +423,7 @@ impl Contact {
             );
             step.pairs += 1;
             step.max_gap = step.max_gap.max(-gap);
-            step.stored += 0.5 * k * gap * gap;
+            step.stored += engaged.stored;
             if magnitude > 0.0 {
                 step.damping_power += c * rate * rate;
             }
@@ -436,13 +479,35 @@ mod tests {
             thickness: 0.1,
             stiffness_scale: 0.1,
             damping: 0.0,
-            engaged: engaged.iter().copied().collect(),
+            engaged: engaged
+                .iter()
+                .map(|&i| {
+                    let e = Engagement {
+                        stiffness: 1e5,
+                        face: 0,
+                        stored: 0.0,
+                    };
+                    (i, e)
+                })
+                .collect(),
         };
         (contact, x)
     }
 
-    /// Contact forces on 1 kg particles at rest at `positions` against the rigid square.
+    /// Contact forces on 1 kg particles at rest at `positions` against the rigid square,
+    /// at dt = 1 ms.
     fn push(contact: &mut Contact, x: &[Vec3], positions: &[Vec3]) -> (Vec<Vec3>, PenaltyStep) {
+        push_at(contact, x, positions, 1e-3, [f64::INFINITY; 4])
+    }
+
+    /// As [`push`], at step `dt` with the square's nodes of mass `node_mass`.
+    fn push_at(
+        contact: &mut Contact,
+        x: &[Vec3],
+        positions: &[Vec3],
+        dt: f64,
+        node_mass: [f64; 4],
+    ) -> (Vec<Vec3>, PenaltyStep) {
         let n = positions.len();
         let state = State {
             particle_position: positions,
@@ -450,11 +515,11 @@ mod tests {
             particle_mass: &vec![1.0; n],
             node_position: x,
             node_velocity: &[[0.0; 3]; 4],
-            node_mass: &[f64::INFINITY; 4],
+            node_mass: &node_mass,
         };
         let mut fp = vec![[0.0; 3]; n];
         let mut fnode = vec![[0.0; 3]; 4];
-        let step = contact.add_forces(1e-3, &state, &mut fp, &mut fnode);
+        let step = contact.add_forces(dt, &state, &mut fp, &mut fnode);
         (fp, step)
     }
 
@@ -547,6 +612,60 @@ mod tests {
         assert_eq!(fp, vec![[0.0; 3]; 2]);
         let fp = forces(&[[0.5, 0.5, -0.05], [0.3, 0.3, -0.05]]);
         assert_eq!(fp, vec![[0.0; 3]; 2]);
+    }
+
+    #[test]
+    fn a_spring_keeps_the_stiffness_it_engaged_with_when_the_step_shrinks() {
+        let (mut contact, x) = square_contact(1, &[]);
+        // k = 0.1 · 1 kg / (1 ms)² = 1e5 N/m at engagement, gap 0.05 m.
+        let (fp, step) = push(&mut contact, &x, &[[0.5, 0.5, 0.05]]);
+        assert!((fp[0][2] - 5e3).abs() < 1e-9, "{fp:?}");
+        assert!((step.stored - 125.0).abs() < 1e-9);
+        // Half the step: k would be four times larger if it followed dt.
+        let (fp, step) = push_at(
+            &mut contact,
+            &x,
+            &[[0.5, 0.5, 0.04]],
+            0.5e-3,
+            [f64::INFINITY; 4],
+        );
+        assert!((fp[0][2] - 6e3).abs() < 1e-9, "{fp:?}");
+        assert!((step.stored - 180.0).abs() < 1e-9);
+        // Ten times the step: held at m*/dt² = 1e4 N/m (ω dt = 1).
+        let (fp, _) = push_at(
+            &mut contact,
+            &x,
+            &[[0.5, 0.5, 0.04]],
+            1e-2,
+            [f64::INFINITY; 4],
+        );
+        assert!((fp[0][2] - 6e2).abs() < 1e-9, "{fp:?}");
+    }
+
+    #[test]
+    fn the_springs_on_a_face_that_went_away_are_released_into_the_account() {
+        let (mut contact, x) = square_contact(1, &[]);
+        let heavy = [1e30; 4];
+        let (_, step) = push_at(&mut contact, &x, &[[0.5, 0.5, 0.04]], 1e-3, heavy);
+        assert_eq!(step.released, 0.0);
+        let held = step.stored;
+        assert!(held > 0.0);
+        // A corner node lost its mass (its elements turned into particles): the face and
+        // its spring are gone, the energy the spring held is booked, the particle is free.
+        let (fp, step) = push_at(
+            &mut contact,
+            &x,
+            &[[0.5, 0.5, 0.03]],
+            1e-3,
+            [1e30, 0.0, 1e30, 1e30],
+        );
+        assert_eq!(fp, vec![[0.0; 3]]);
+        assert_eq!((step.pairs, step.stored), (0, 0.0));
+        assert!((step.released - held).abs() <= 1e-12 * held);
+        assert!(contact.engaged.is_empty());
+        // Booked once: the next step releases nothing.
+        let (_, step) = push_at(&mut contact, &x, &[[0.5, 0.5, 0.03]], 1e-3, heavy);
+        assert_eq!(step.released, 0.0);
     }
 
     #[test]

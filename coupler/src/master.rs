@@ -6,7 +6,7 @@
 //!
 //! With [`MasterOptions::checkpoint`] the loop writes coupled checkpoints, and
 //! given a [`Restart`] it continues from one (see [`crate::checkpoint`]).
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeMap, HashMap};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::sync::Arc;
@@ -93,7 +93,8 @@ pub struct Totals {
     pub time: f64,
     pub particles: Summary,
     pub structure: Summary,
-    /// Energy in the penalty springs plus what their dampers dissipated so far (J).
+    /// Energy in the penalty springs plus what they spent so far: their dampers'
+    /// dissipation and the springs released when their face went away (J).
     pub interface: f64,
 }
 
@@ -341,7 +342,7 @@ fn set_up(
                         thickness: p.tolerance.unwrap_or(0.5 * spacing),
                         stiffness_scale: p.stiffness_scale,
                         damping: p.damping,
-                        engaged: BTreeSet::new(),
+                        engaged: BTreeMap::new(),
                     });
                 }
             }
@@ -508,7 +509,7 @@ pub fn run(
     let LoopState {
         mut time,
         mut step,
-        mut damped,
+        mut spent,
         mut dt_prev,
         mut next_history,
         contact_engaged,
@@ -585,13 +586,13 @@ pub fn run(
             let state = LoopState {
                 time,
                 step,
-                damped,
+                spent,
                 dt_prev,
                 next_history,
                 contact_engaged: coupling
                     .contact
                     .iter()
-                    .map(|c| c.engaged.iter().copied().collect())
+                    .map(|c| c.engaged.iter().map(|(&i, &e)| (i, e)).collect())
                     .collect(),
                 run: run.clone(),
             };
@@ -652,8 +653,9 @@ pub fn run(
             penalty.pairs += s.pairs;
             penalty.stored += s.stored;
             penalty.damping_power += s.damping_power;
+            penalty.released += s.released;
         }
-        damped += penalty.damping_power * dt;
+        spent += penalty.damping_power * dt + penalty.released;
 
         let node_records: Vec<Record> = (0..ss.ids.len())
             .map(|n| Record {
@@ -731,7 +733,7 @@ pub fn run(
             time,
             particles: pa.header.summary,
             structure: sa.header.summary,
-            interface: penalty.stored + damped,
+            interface: penalty.stored + spent,
         };
         let e0 = run.initial.get_or_insert(totals).energy();
         run.max_energy_error = run.max_energy_error.max((totals.energy() - e0).abs());

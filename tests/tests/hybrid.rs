@@ -23,8 +23,10 @@ fn history(out: &Path) -> Vec<std::collections::BTreeMap<String, f64>> {
         .collect()
 }
 
-fn run(transport: &str) -> std::path::PathBuf {
-    let out = scratch(&format!("hybrid-plate-{transport}"));
+/// Runs the case over `transport` into a scratch folder of its own for each `test`
+/// (the tests run side by side).
+fn run(test: &str, transport: &str) -> std::path::PathBuf {
+    let out = scratch(&format!("hybrid-plate-{test}-{transport}"));
     let o = coupler(&[
         "run",
         "cases/hybrid-plate.toml",
@@ -46,7 +48,7 @@ fn run(transport: &str) -> std::path::PathBuf {
 
 #[test]
 fn eroding_hybrid_elements_become_particles_with_mass_and_momentum_conserved() {
-    let out = run("threads");
+    let out = run("conversion", "threads");
     let m = metrics(&out);
     let converted = m["interface"]["converted_particles"].as_u64().unwrap_or(0);
     assert!(converted >= 10, "only {converted} elements converted: {m}");
@@ -74,7 +76,7 @@ fn eroding_hybrid_elements_become_particles_with_mass_and_momentum_conserved() {
     // The particles joined the SPH side: 280 projectile particles plus the converted.
     assert_eq!(m["particles"].as_u64(), Some(280 + converted), "{m}");
     assert_eq!(m["elements"].as_u64(), Some(288 - converted), "{m}");
-    let shm = run("shm");
+    let shm = run("conversion", "shm");
     for file in ["history.csv", "sph/history.csv", "fem/history.csv"] {
         assert!(
             std::fs::read(out.join(file)).ok() == std::fs::read(shm.join(file)).ok(),
@@ -85,15 +87,16 @@ fn eroding_hybrid_elements_become_particles_with_mass_and_momentum_conserved() {
     let _ = std::fs::remove_dir_all(shm);
 }
 
-/// (d) of the hybrid-zone brief. Measured: 4.2 % (the same case with plain erosion,
-/// `hybrid = false`: 8.3 %). It was 27 % while contact caught particles beside a
-/// crater's rim and 16.8 % while it caught particles behind a face that had not come in
-/// from the outside (see `Contact` in `coupler/src/interface.rs`). Most of what is left
-/// builds up as the first 12 pairs load their springs (+3.9 % in 4 steps at 0.08 µs).
+/// (d) of the hybrid-zone brief. Measured: 1.06 % (the same case with plain erosion,
+/// `hybrid = false`: 0.85 %). It was 27 % while contact caught particles beside a
+/// crater's rim, 16.8 % while it caught particles behind a face that had not come in
+/// from the outside, and 4.2 % while a pair's stiffness followed the shrinking step and
+/// the springs on a face that went away vanished from the account (see `Contact` in
+/// `coupler/src/interface.rs`). What is left comes from springs that start mid-step
+/// already compressed (up to +0.16 J of 51 J in one step) and from conversions.
 #[test]
-#[ignore = "the hybrid plate's energy balance is off by 4.2 %, not within 2 %"]
 fn the_hybrid_plate_keeps_its_energy_accounted_within_two_percent() {
-    let out = run("threads");
+    let out = run("energy", "threads");
     let m = metrics(&out);
     let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
     assert!(energy.abs() <= 0.02, "energy balance {energy}");
