@@ -310,11 +310,11 @@ impl Bonded {
 /// 1/√scale times its engagement value, k is held at m*/dt² (ω dt = 1) for stability.
 ///
 /// A face goes away when an element under it erodes or the hybrid zone turns it into
-/// particles (a corner node is left without mass). The
-/// springs still pressing on it held ½ k g² at their last evaluation, and nothing can
-/// take that back into motion: it is booked as [`PenaltyStep::released`], as an eroded
-/// element's energy is booked as eroded, and the particle is free. On `hybrid-plate`
-/// these springs held up to 0.54 J at a conversion, against 51 J of impact energy.
+/// particles (a corner node is left without mass). The springs still pressing on it
+/// held ½ k g² at their last evaluation, and nothing can take that back into motion: it
+/// is booked as [`PenaltyStep::released`], as an eroded element's energy is booked as
+/// eroded, and the particle is free. On `hybrid-plate` these springs held up to 0.54 J
+/// at a conversion, against 51 J of impact energy.
 #[derive(Clone, Debug)]
 pub struct Contact {
     pub particles: Vec<usize>,
