@@ -99,7 +99,9 @@ impl Restart {
     /// Reads the master's checkpoint `file` and checks that it is of a coupled run of
     /// `loaded` (case, preset and `--set` values).
     pub fn read(loaded: &LoadedCase, file: &Path) -> Result<Self, CouplerError> {
-        let (_, body): (Header, Body) = checkpoint::read_checked(file, &header(loaded, 0, 0.0))?;
+        let (found, body): (Header, Body) =
+            checkpoint::read_checked(file, &header(loaded, 0, 0.0))?;
+        checkpoint::check_end(file, &found, loaded.case.time.end)?;
         let dir = match file.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
             _ => PathBuf::from("."),

@@ -227,6 +227,36 @@ impl Measurement {
         })
     }
 
+    /// Brings a measurement restored from a checkpoint at `now` (s) in line with this
+    /// run's measurement time `at` (s), which a restart may move (`time.measure`, or the
+    /// `time.end` that caps it). `taken_at` is the measurement time (s) of the restored
+    /// measurement if the checkpoint had taken it. Returns whether the measurement
+    /// stands as restored: taken at `at` already. Otherwise it is to be taken at `at`,
+    /// and one taken at another time is dropped. A measurement time that the checkpoint
+    /// has passed without measuring there is an error.
+    pub(crate) fn resume(
+        &mut self,
+        taken_at: Option<f64>,
+        at: f64,
+        now: f64,
+        eps: f64,
+    ) -> Result<bool, SphError> {
+        match taken_at {
+            Some(t) if (t - at).abs() <= eps => Ok(true),
+            _ if at >= now - eps => {
+                if let Measurement::Debris { at_measure, .. } = self {
+                    *at_measure = None;
+                }
+                Ok(false)
+            }
+            _ => Err(SphError::Setup(format!(
+                "the measurement time t = {at:e} s (first contact + time.measure, at most \
+                 time.end) lies before the checkpoint's t = {now:e} s, which did not \
+                 measure there: restart from an earlier checkpoint or measure later"
+            ))),
+        }
+    }
+
     /// Debris: the cloud at a ParaView frame before the measurement time, kept for the
     /// dz/dt cross-check of the front speed. Whipple: the holes and clouds of the frame.
     pub(crate) fn at_frame(&mut self, view: &ParticleView) {
@@ -321,5 +351,31 @@ impl Measurement {
             }
         }
         metrics
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wave() -> Measurement {
+        Measurement::Wave(WaveTracker::new(Axis::X, None, [0.0, 1.0], 0.1, 0.05, 0.01))
+    }
+
+    #[test]
+    fn a_restart_keeps_retakes_or_refuses_a_measurement_by_its_time() {
+        let eps = 1e-15;
+        // Taken at the time this run measures at: it stands.
+        assert!(wave().resume(Some(2e-6), 2e-6, 3e-6, eps).unwrap());
+        // Taken at 2 µs, this run measures at 5 µs, after the checkpoint: taken again.
+        assert!(!wave().resume(Some(2e-6), 5e-6, 3e-6, eps).unwrap());
+        // Not taken, measured later: taken when the run gets there.
+        assert!(!wave().resume(None, 5e-6, 3e-6, eps).unwrap());
+        // Measured at 1 µs, which the checkpoint at 3 µs passed without measuring (taken
+        // or not, at another time): refused.
+        for taken in [None, Some(2e-6)] {
+            let e = wave().resume(taken, 1e-6, 3e-6, eps).unwrap_err();
+            assert!(e.to_string().contains("earlier checkpoint"), "{e}");
+        }
     }
 }

@@ -770,6 +770,19 @@ impl Participant for SphParticipant {
         self.last_position = c.last_position;
         self.coupled = c.coupled;
         self.measurement = c.measurement;
+        if let Some(d) = self.measurement.as_mut() {
+            let at = (d.contact + self.time.measure).min(self.time.end);
+            let taken_at = d.taken.map(|_| d.at);
+            let eps = 1e-9 * self.time.end;
+            if !d
+                .measurement
+                .resume(taken_at, at, self.solver.time(), eps)
+                .map_err(|e| fail(e.to_string()))?
+            {
+                d.taken = None;
+            }
+            d.at = at;
+        }
         self.prepared = false;
         self.refresh_index();
         Ok(())

@@ -138,10 +138,13 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
         mut next_output,
         mut last_frame,
         mut next_history,
-        mut measured,
+        mut measured_at,
         mut initial_energy,
         mut last_row,
     } = restart.map_or_else(checkpoint::LoopVars::start, |r| r.vars);
+    if !measurement.resume(measured_at, t_measure, solver.time(), eps)? {
+        measured_at = None;
+    }
     loop {
         let t = solver.time();
         if t < t_end - eps && cadence.as_mut().is_some_and(|k| k.due(t)) {
@@ -149,7 +152,7 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
                 next_output,
                 last_frame,
                 next_history,
-                measured,
+                measured_at,
                 initial_energy,
                 last_row,
             };
@@ -171,8 +174,8 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
                 measurement.at_frame(&snap.view());
             }
         }
-        if !measured && t >= t_measure - eps {
-            measured = true;
+        if measured_at.is_none() && t >= t_measure - eps {
+            measured_at = Some(t_measure);
             measurement.at_measure_time(&solver.snapshot().view());
         }
         if t >= t_end - eps {
@@ -199,7 +202,7 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
             }
         }
         let mut target = next_output.min(t_end);
-        if !measured {
+        if measured_at.is_none() {
             target = target.min(t_measure);
         }
         solver.prepare();

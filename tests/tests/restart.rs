@@ -2,7 +2,8 @@
 //! checkpoint writes the same outputs, byte for byte, as the uninterrupted run, for an
 //! FE-only case and for coupled cases (over threads and over shared memory, into a
 //! fresh folder and in place); a checkpoint of other settings, of another case or of
-//! another kind of run is refused with one clear line naming the file.
+//! another kind of run is refused with one clear line naming the file. A restart may
+//! set a later end (and measurement time), to run a case further.
 use std::path::{Path, PathBuf};
 
 use hvi_e2e::{coupler, metrics, scratch};
@@ -197,6 +198,63 @@ fn a_coupled_run_over_shared_memory_restarts_bitwise() {
 #[test]
 fn a_coupled_run_against_a_mock_restarts_bitwise() {
     restarts_bitwise("cases/mock-wall.toml", "2.2e-6", "threads");
+}
+
+/// The rows of `history.csv` in `dir`, header first.
+fn history_rows(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("history.csv"))
+        .expect("history.csv")
+        .lines()
+        .map(str::to_owned)
+        .collect()
+}
+
+#[test]
+fn a_coupled_run_goes_on_from_its_checkpoint_to_a_later_end() {
+    let root = scratch("coupled-restart-later-end");
+    let (whole, short, longer) = (root.join("whole"), root.join("short"), root.join("longer"));
+    let case = "cases/interface-pulse.toml";
+    // The case runs to 4.5 µs; the short run stops at 2.8 µs, its checkpoint at 2.5 µs.
+    ok(coupled(case, "threads", &[], &whole));
+    let stop = ["--set", "time.end=2.8e-6", "--set", "time.measure=2.8e-6"];
+    let mut args = stop.to_vec();
+    args.extend_from_slice(&["--checkpoint-every", "2.5e-6"]);
+    ok(coupled(case, "threads", &args, &short));
+    let file = short.join("checkpoint.bin");
+    let file = file.to_str().expect("utf-8 path");
+    ok(coupled(case, "threads", &["--restart", file], &longer));
+    // The continued run holds the short run's rows up to the checkpoint and ends at the
+    // case's end.
+    let (s, l) = (history_rows(&short), history_rows(&longer));
+    let kept = l.iter().zip(&s).take_while(|(a, b)| a == b).count();
+    let time = |row: &str| -> f64 { row.split(',').next().unwrap_or("").parse().unwrap_or(0.0) };
+    assert!(
+        kept > 1 && (time(&l[kept - 1]) - 2.5e-6).abs() < 0.1e-6,
+        "{kept} rows kept"
+    );
+    assert!((time(&l[l.len() - 1]) - 4.5e-6).abs() < 1e-12);
+    // Its physics is the whole run's: the steps differ only in their last digits (each
+    // run sizes them to land on its own end time): 1.2e-4 apart at most, measured.
+    let (a, b) = (metrics(&whole), metrics(&longer));
+    for k in [
+        "incident_stress_mpa",
+        "reflection_coefficient",
+        "transmission_coefficient",
+    ] {
+        let (x, y) = (a["metrics"][k].as_f64(), b["metrics"][k].as_f64());
+        let (Some(x), Some(y)) = (x, y) else {
+            panic!("{k}: {x:?} {y:?}")
+        };
+        assert!((y - x).abs() <= 1e-3 * x.abs(), "{k}: {y} against {x}");
+    }
+    // An end before the checkpoint leaves nothing to run.
+    let mut early = vec!["--restart", file, "--set", "time.end=2e-6"];
+    early.extend_from_slice(&["--set", "time.measure=2e-6"]);
+    refused(
+        coupled(case, "threads", &early, &root.join("early")),
+        "nothing left to run",
+    );
+    let _ = std::fs::remove_dir_all(&root);
 }
 
 #[test]

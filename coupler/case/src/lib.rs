@@ -221,15 +221,21 @@ pub fn load_text(
 }
 
 impl LoadedCase {
-    /// Everything that defines the run, as text: the resolved case (after presets and
-    /// overrides), the preset's name and the resolved materials, in their `Debug` form
-    /// (every f64 in its shortest round-trip form). Equal texts mean the same run; a
-    /// checkpoint keeps a hash of it to refuse a restart under other settings.
+    /// Everything that defines the run up to its end, as text: the resolved case (after
+    /// presets and overrides) without `time.end` and `time.measure`, the preset's name
+    /// and the resolved materials, in their `Debug` form (every f64 in its shortest
+    /// round-trip form). Equal texts mean the same run; a checkpoint keeps a hash of it
+    /// to refuse a restart under other settings. The end and measurement times are left
+    /// out so that a restart can run a case further, to a later end, or measure it later
+    /// (a rear-wall hole still growing at the end): the state at a checkpoint is a state
+    /// of the same model whatever the end. The continued run is not byte for byte a run
+    /// to the later end from the start, since each run sizes its steps to land on its
+    /// own end time; they differ in their last digits.
     pub fn resolved_text(&self) -> String {
-        format!(
-            "{:?}\n{:?}\n{:?}",
-            self.case, self.resolution, self.materials
-        )
+        let mut case = self.case.clone();
+        case.time.end = 0.0;
+        case.time.measure = 0.0;
+        format!("{case:?}\n{:?}\n{:?}", self.resolution, self.materials)
     }
 
     /// Particle spacing (m) of part `part_index`: its own `spacing`, else `sph.spacing`.

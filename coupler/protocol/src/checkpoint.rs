@@ -31,7 +31,7 @@ pub const MAGIC: [u8; 8] = *b"HVICKPT\0";
 
 /// Version of the layout and of the state types inside; a file of another version is
 /// refused.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// What a checkpoint is of: checked against the run that wants to continue it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -250,6 +250,24 @@ pub fn check(path: &Path, found: &Header, expected: &Header) -> Result<(), Check
     Ok(())
 }
 
+/// Checks that a run ending at `end` (s) has steps left after the checkpoint `found`.
+/// The end time is one of the two settings a restart may change (the other is the
+/// measurement time), to run a case further than the run that wrote the checkpoint; the
+/// program that drives the run (a standalone solver, the coupler) checks it.
+pub fn check_end(path: &Path, found: &Header, end: f64) -> Result<(), CheckpointError> {
+    if found.time < end * (1.0 - 1e-12) {
+        return Ok(());
+    }
+    Err(CheckpointError::Mismatch {
+        path: path.to_owned(),
+        message: format!(
+            "checkpoint at t = {:e} s, this run ends at time.end = {end:e} s: nothing left to \
+             run (a restart may set a later end)",
+            found.time
+        ),
+    })
+}
+
 /// Opens the output file `to` to continue it from a checkpoint that recorded it at
 /// `len` bytes in the file `from` (the same file when a run restarts in the folder that
 /// holds its checkpoint): cuts it back to `len`, or copies the first `len` bytes of
@@ -416,6 +434,10 @@ mod tests {
         expected.fingerprint ^= 1;
         let e = check(&path, &header(), &expected).unwrap_err();
         assert!(e.to_string().contains("other settings"), "{e}");
+        let at = header().time;
+        assert!(check_end(&path, &header(), 2.0 * at).is_ok());
+        let e = check_end(&path, &header(), at).unwrap_err();
+        assert!(e.to_string().contains("nothing left to run"), "{e}");
     }
 
     #[test]

@@ -81,8 +81,9 @@ pub(super) fn open(
         };
         return Ok((out, None));
     };
-    let (_, state): (Header, RunCheckpoint) =
+    let (found, state): (Header, RunCheckpoint) =
         checkpoint::read_checked(path, &header(loaded, 0, 0.0))?;
+    checkpoint::check_end(path, &found, loaded.case.time.end)?;
     let from = path.parent().unwrap_or(Path::new("."));
     let out = match &options.out {
         Some(dir) => Some(Output::resume(dir, from, &state.output)?),

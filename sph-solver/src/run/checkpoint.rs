@@ -36,8 +36,8 @@ pub(super) struct LoopVars {
     pub(super) last_frame: f64,
     /// Time of the next history row (s).
     pub(super) next_history: f64,
-    /// Whether the measurement time has passed.
-    pub(super) measured: bool,
+    /// The measurement time (s), once the measurement is taken.
+    pub(super) measured_at: Option<f64>,
     /// Total energy after the first step (J).
     pub(super) initial_energy: Option<f64>,
     pub(super) last_row: HistoryRow,
@@ -50,7 +50,7 @@ impl LoopVars {
             next_output: 0.0,
             last_frame: f64::NEG_INFINITY,
             next_history: 0.0,
-            measured: false,
+            measured_at: None,
             initial_energy: None,
             last_row: HistoryRow::default(),
         }
@@ -114,8 +114,9 @@ pub(super) fn open(
         };
         return Ok((outputs, None));
     };
-    let (_, state): (Header, RunCheckpoint) =
+    let (found, state): (Header, RunCheckpoint) =
         checkpoint::read_checked(path, &header(case, 0, 0.0)).map_err(OutputError::from)?;
+    checkpoint::check_end(path, &found, case.case.time.end).map_err(OutputError::from)?;
     let from = path.parent().unwrap_or(Path::new("."));
     let gauges = match (&state.gauges, gauges.is_empty()) {
         (Some(mark), false) => Some(GaugeRecorder::resume(
