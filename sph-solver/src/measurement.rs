@@ -240,7 +240,7 @@ impl Measurement {
         at: f64,
         now: f64,
         eps: f64,
-    ) -> Result<bool, SphError> {
+    ) -> Result<bool, String> {
         match taken_at {
             Some(t) if (t - at).abs() <= eps => Ok(true),
             _ if at >= now - eps => {
@@ -249,11 +249,11 @@ impl Measurement {
                 }
                 Ok(false)
             }
-            _ => Err(SphError::Setup(format!(
+            _ => Err(format!(
                 "the measurement time t = {at:e} s (first contact + time.measure, at most \
                  time.end) lies before the checkpoint's t = {now:e} s, which did not \
                  measure there: restart from an earlier checkpoint or measure later"
-            ))),
+            )),
         }
     }
 
@@ -375,7 +375,7 @@ mod tests {
         // or not, at another time): refused.
         for taken in [None, Some(2e-6)] {
             let e = wave().resume(taken, 1e-6, 3e-6, eps).unwrap_err();
-            assert!(e.to_string().contains("earlier checkpoint"), "{e}");
+            assert!(e.contains("earlier checkpoint"), "{e}");
         }
     }
 }

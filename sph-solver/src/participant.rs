@@ -777,7 +777,7 @@ impl Participant for SphParticipant {
             if !d
                 .measurement
                 .resume(taken_at, at, self.solver.time(), eps)
-                .map_err(|e| fail(e.to_string()))?
+                .map_err(|e| fail(format!("{}: {e}", path.display())))?
             {
                 d.taken = None;
             }

@@ -17,6 +17,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use hvi_case::LoadedCase;
+use hvi_protocol::checkpoint::CheckpointError;
 
 pub(crate) use crate::measurement::Measurement;
 use crate::output::{EnergyBalance, HistoryRow, MetricsReport, OutputError, write_report_md};
@@ -142,8 +143,18 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
         mut initial_energy,
         mut last_row,
     } = restart.map_or_else(checkpoint::LoopVars::start, |r| r.vars);
-    if !measurement.resume(measured_at, t_measure, solver.time(), eps)? {
-        measured_at = None;
+    if let Some(path) = options.checkpoint.restart.as_deref() {
+        let taken = measurement
+            .resume(measured_at, t_measure, solver.time(), eps)
+            .map_err(|message| {
+                OutputError::Checkpoint(CheckpointError::Mismatch {
+                    path: path.to_owned(),
+                    message,
+                })
+            })?;
+        if !taken {
+            measured_at = None;
+        }
     }
     loop {
         let t = solver.time();

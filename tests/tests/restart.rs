@@ -258,6 +258,65 @@ fn a_coupled_run_goes_on_from_its_checkpoint_to_a_later_end() {
 }
 
 #[test]
+fn a_restart_that_measures_later_takes_the_measurement_again() {
+    let root = scratch("restart-measure-later");
+    let run = |extra: &[&str], out: &Path| {
+        let mut args = vec![
+            "run",
+            "cases/sibeaud-sph.toml",
+            "--resolution",
+            "coarse",
+            "--quiet",
+            "--threads",
+            "1",
+            "--set",
+            "time.output_interval=1.0e-6",
+            "--set",
+            "time.end=2.5e-6",
+        ];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out.to_str().expect("utf-8 path")]);
+        coupler(&args)
+    };
+    let (whole, early, later) = (root.join("whole"), root.join("early"), root.join("later"));
+    ok(run(&["--set", "time.measure=2.3e-6"], &whole));
+    // Measured at 1.5 µs, checkpoint at 2 µs: after the measurement.
+    let at_early = ["--set", "time.measure=1.5e-6", "--checkpoint-every", "2e-6"];
+    ok(run(&at_early, &early));
+    let file = early.join("checkpoint.bin");
+    let file = file.to_str().expect("utf-8 path");
+    ok(run(
+        &["--set", "time.measure=2.3e-6", "--restart", file],
+        &later,
+    ));
+    let (w, e, l) = (metrics(&whole), metrics(&early), metrics(&later));
+    let value = |m: &serde_json::Value, k: &str| m["metrics"][k].as_f64().unwrap_or(f64::NAN);
+    // The early run's cloud is 6 mm long at 1.5 µs, the others' 10.5 mm at 2.3 µs.
+    let length = "debris_cloud_length_mm";
+    assert!(value(&l, length) > 1.5 * value(&e, length), "{l}");
+    // The measurement taken again agrees with the whole run's (their steps differ in
+    // the last digits; measured: 0.08 % on the crater, the rest to the printed digits).
+    for k in [
+        length,
+        "debris_cloud_front_velocity_km_s",
+        "debris_cloud_max_diameter_mm",
+        "crater_diameter_mm",
+    ] {
+        let (x, y) = (value(&w, k), value(&l, k));
+        assert!((y - x).abs() <= 0.01 * x.abs(), "{k}: {y} against {x}");
+    }
+    // A measurement time the checkpoint passed without measuring there is refused.
+    refused(
+        run(
+            &["--set", "time.measure=1.0e-6", "--restart", file],
+            &root.join("refused"),
+        ),
+        "restart from an earlier checkpoint",
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
 fn a_coupled_restart_refuses_other_checkpoints_naming_the_file() {
     let root = scratch("coupled-restart-refused");
     let pulse = root.join("pulse");
