@@ -621,24 +621,22 @@ mod tests {
         let (fp, step) = push(&mut contact, &x, &[[0.5, 0.5, 0.05]]);
         assert!((fp[0][2] - 5e3).abs() < 1e-9, "{fp:?}");
         assert!((step.stored - 125.0).abs() < 1e-9);
+        // Gap 0.06 m at another step.
+        let mut deeper_at = |dt: f64| {
+            push_at(
+                &mut contact,
+                &x,
+                &[[0.5, 0.5, 0.04]],
+                dt,
+                [f64::INFINITY; 4],
+            )
+        };
         // Half the step: k would be four times larger if it followed dt.
-        let (fp, step) = push_at(
-            &mut contact,
-            &x,
-            &[[0.5, 0.5, 0.04]],
-            0.5e-3,
-            [f64::INFINITY; 4],
-        );
+        let (fp, step) = deeper_at(0.5e-3);
         assert!((fp[0][2] - 6e3).abs() < 1e-9, "{fp:?}");
         assert!((step.stored - 180.0).abs() < 1e-9);
         // Ten times the step: held at m*/dt² = 1e4 N/m (ω dt = 1).
-        let (fp, _) = push_at(
-            &mut contact,
-            &x,
-            &[[0.5, 0.5, 0.04]],
-            1e-2,
-            [f64::INFINITY; 4],
-        );
+        let (fp, _) = deeper_at(1e-2);
         assert!((fp[0][2] - 6e2).abs() < 1e-9, "{fp:?}");
     }
 
