@@ -34,7 +34,8 @@
 //! - Secondary cloud: the material behind the rear wall's rear face at the last
 //!   frame: `secondary_mass_fraction_above_90pct_velocity`.
 //! - Hole growth: `rear_wall_hole_final_time_us`, the first frame time from which the
-//!   rear-wall hole diameter stays within `hole_growth_tolerance` of its final value.
+//!   rear-wall hole diameter stays within `hole_growth_tolerance` of its final value;
+//!   `rear_wall_hole_projected_final_time_us`, the same for its clear opening.
 //!
 //! All of these are pure functions of particle views; [`WhippleTracker`] gathers them
 //! frame by frame.
@@ -241,11 +242,20 @@ impl WhippleTracker {
     /// First frame time from which the rear-wall hole diameter stays within the
     /// tolerance of its last value (s); `None` without a hole at the last frame.
     pub fn hole_final_time(&self) -> Option<f64> {
-        let last = self.holes.last()?.rear_wall.diameter_mm?;
+        self.final_time(|s| s.rear_wall.diameter_mm)
+    }
+
+    /// As [`Self::hole_final_time`], for the rear wall's clear opening.
+    pub fn projected_hole_final_time(&self) -> Option<f64> {
+        self.final_time(|s| s.rear_wall_projected.diameter_mm)
+    }
+
+    fn final_time(&self, diameter: impl Fn(&HoleSample) -> Option<f64>) -> Option<f64> {
+        let last = diameter(self.holes.last()?)?;
         let tol = self.settings.hole_growth_tolerance * last;
         let mut since = self.holes.last()?.time_s;
         for s in self.holes.iter().rev() {
-            match s.rear_wall.diameter_mm {
+            match diameter(s) {
                 Some(d) if (d - last).abs() <= tol => since = s.time_s,
                 _ => break,
             }
@@ -272,6 +282,10 @@ impl WhippleTracker {
         put(
             "rear_wall_hole_final_time_us",
             self.hole_final_time().map(|t| t * 1e6),
+        );
+        put(
+            "rear_wall_hole_projected_final_time_us",
+            self.projected_hole_final_time().map(|t| t * 1e6),
         );
         if let Some(p) = &self.primary {
             put(
@@ -405,6 +419,19 @@ mod tests {
             }
         }
         (p, dx)
+    }
+
+    #[test]
+    fn the_clear_opening_has_stopped_growing_from_the_frame_it_reached_its_last_size() {
+        let mut t = tracker();
+        for (time, hole) in [(30e-6, 3e-3), (40e-6, 5e-3), (50e-6, 5e-3)] {
+            let (mut p, _) = plate_with_hole(2, hole, |_| 60.4e-3);
+            p.time = time;
+            t.record(&p.view());
+        }
+        let m = t.to_map();
+        assert_eq!(m["rear_wall_hole_projected_final_time_us"], 40.0);
+        assert_eq!(m["rear_wall_hole_final_time_us"], 40.0);
     }
 
     /// Bending downrange inside r = 10 mm to 2 mm at the hole's edge: out of the ±0.8 mm
