@@ -359,10 +359,11 @@ impl Contact {
             .collect();
         let mut step = PenaltyStep::default();
         self.engaged.retain(|_, e| {
-            if !alive(e.face) {
+            let kept = alive(e.face);
+            if !kept {
                 step.released += e.stored;
             }
-            alive(e.face)
+            kept
         });
         if corners.is_empty() {
             return step;
