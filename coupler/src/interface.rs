@@ -281,9 +281,12 @@ impl Bonded {
 
 /// Node-to-surface penalty contact: a particle closer than `thickness` to the outer
 /// side of a face (its lattice half-spacing, the particle's extent) is pushed out
-/// along the face normal; no adhesion. A face with a corner node without mass (every
-/// element at that node turned into particles by the hybrid zone) is gone: it takes no
-/// contact, which would push on a node that cannot answer.
+/// along the face normal; no adhesion. Only faces on the structure's surface take
+/// contact (`on_surface`, from the structure's report): a face whose elements have
+/// gone (eroded, or turned into particles by the hybrid zone) is off it, and a latent
+/// face inside the structure joins it when the element across has gone, so the surface
+/// follows a crater's wall. A face with a corner node without mass takes no contact
+/// either, which would push on a node that cannot answer.
 ///
 /// The particle must lie over the face: its closest point is inside the face, or, where
 /// that point is on the face's edge, the particle is at most 45° off the normal
@@ -296,9 +299,9 @@ impl Bonded {
 ///
 /// A particle with its centre behind the face is pushed only if it entered the contact
 /// layer from the outside and has stayed in it since (`engaged`): one that reaches the
-/// back of a face from inside the plate, through a crater wall that has no contact
-/// faces, is not material arriving at the surface, and its gap (up to twice the
-/// thickness) would again store energy no motion paid for.
+/// back of a face from inside the structure (before the crater wall it crossed was
+/// uncovered, or past the wall's edge) is not material arriving at the surface, and its
+/// gap (up to twice the thickness) would again store energy no motion paid for.
 ///
 /// A pair's spring stiffness is fixed when its particle engages, k = scale · m* / dt²
 /// at that step, and kept until it leaves the layer. The stored energy ½ k g² is part
@@ -309,8 +312,18 @@ impl Bonded {
 /// With k fixed and the step shrinking, ω dt only falls; should the step grow past
 /// 1/√scale times its engagement value, k is held at m*/dt² (ω dt = 1) for stability.
 ///
-/// A face goes away when an element under it erodes or the hybrid zone turns it into
-/// particles (a corner node is left without mass). The springs still pressing on it
+/// A spring starts unloaded at the gap g₀ its particle engages at, and pushes on the
+/// compression g − g₀ beyond it; g₀ follows the particle when it backs out, so the
+/// spring never pulls (the treatment of initial penetrations of LS-DYNA's contact
+/// option IGNORE). A pair is found inside the layer, not at its edge: by the distance
+/// its particle crossed in the step, and wholly when the face has just been uncovered
+/// or the particle just made by a conversion. A spring loaded by its full gap at
+/// engagement would hold ½ k g₀² that no force paid for; on `hybrid-plate`, where
+/// conversions uncover the crater's wall under particles already against it, new
+/// pairs held up to 0.2 J each, 2.9 J in all against 51 J of impact energy.
+///
+/// A face goes away when the element under it erodes or the hybrid zone turns it into
+/// particles. The springs still pressing on it
 /// held ½ k g² at their last evaluation, and nothing can take that back into motion: it
 /// is booked as [`PenaltyStep::released`], as an eroded element's energy is booked as
 /// eroded, and the particle is free. On `hybrid-plate` these springs held up to 0.54 J
@@ -319,6 +332,8 @@ impl Bonded {
 pub struct Contact {
     pub particles: Vec<usize>,
     pub faces: Faces,
+    /// Per face: on the structure's surface now.
+    pub on_surface: Vec<bool>,
     /// Particle half-extent (m): contact starts when the centre is this close.
     pub thickness: f64,
     pub stiffness_scale: f64,
@@ -335,8 +350,11 @@ pub struct Engagement {
     pub stiffness: f64,
     /// The face (index into the contact's faces) it pressed on at its last evaluation.
     pub face: usize,
-    /// Energy the spring held at its last evaluation, ½ k g² (J).
+    /// Energy the spring held at its last evaluation, ½ k (g − g₀)² (J).
     pub stored: f64,
+    /// The gap g₀ at which the spring is unloaded (m, ≤ 0): the gap at engagement,
+    /// following the particle as it backs out (see [`Contact`]).
+    pub free_gap: f64,
 }
 
 impl Contact {
@@ -348,9 +366,10 @@ impl Contact {
         node_force: &mut [Vec3],
     ) -> PenaltyStep {
         let alive = |f: usize| {
-            self.faces.nodes[f]
-                .iter()
-                .all(|&n| state.node_mass[n] > 0.0)
+            self.on_surface[f]
+                && self.faces.nodes[f]
+                    .iter()
+                    .all(|&n| state.node_mass[n] > 0.0)
         };
         let live: Vec<usize> = (0..self.faces.nodes.len()).filter(|&f| alive(f)).collect();
         let corners: Vec<[Vec3; 4]> = live
@@ -392,21 +411,24 @@ impl Contact {
                 offset: [0.0; 3],
             };
             let reduced = reduced_mass(state.particle_mass[i], face_mass(&s, state.node_mass));
+            let gap = along - self.thickness;
             let engaged = if along > 0.0 {
                 self.engaged.entry(i).or_insert(Engagement {
                     stiffness: self.stiffness_scale * reduced / (dt * dt),
                     face: live[f],
                     stored: 0.0,
+                    free_gap: gap,
                 })
             } else if let Some(e) = self.engaged.get_mut(&i) {
                 e
             } else {
                 continue;
             };
-            let gap = along - self.thickness;
+            engaged.free_gap = engaged.free_gap.max(gap);
+            let compression = gap - engaged.free_gap;
             let k = engaged.stiffness.min(reduced / (dt * dt));
             engaged.face = live[f];
-            engaged.stored = 0.5 * k * gap * gap;
+            engaged.stored = 0.5 * k * compression * compression;
             let c = 2.0 * self.damping * (k * reduced).sqrt();
             let rate = dot(
                 sub(
@@ -415,7 +437,7 @@ impl Contact {
                 ),
                 pr.normal,
             );
-            let magnitude = (-k * gap - c * rate).max(0.0);
+            let magnitude = (-k * compression - c * rate).max(0.0);
             apply(
                 &s,
                 pr.normal.map(|n| magnitude * n),
@@ -471,11 +493,13 @@ mod tests {
     }
 
     /// Contact of `particles` with the unit square, thickness 0.1 m, k = 1e5 N/m for a
-    /// 1 kg particle at dt = 1 ms against the rigid square.
+    /// 1 kg particle at dt = 1 ms against the rigid square; the particles `engaged`
+    /// came in from the outside, their springs unloaded at the layer's edge.
     fn square_contact(particles: usize, engaged: &[usize]) -> (Contact, Vec<Vec3>) {
         let (faces, x) = square();
         let contact = Contact {
             particles: (0..particles).collect(),
+            on_surface: vec![true; faces.nodes.len()],
             faces,
             thickness: 0.1,
             stiffness_scale: 0.1,
@@ -487,6 +511,7 @@ mod tests {
                         stiffness: 1e5,
                         face: 0,
                         stored: 0.0,
+                        free_gap: 0.0,
                     };
                     (i, e)
                 })
@@ -570,8 +595,8 @@ mod tests {
 
     #[test]
     fn only_a_particle_over_the_face_is_in_contact_not_one_beside_its_edge() {
-        // Particle 2 came in from the outside.
-        let (mut contact, x) = square_contact(4, &[2]);
+        // Particles 1 and 2 came in from the outside.
+        let (mut contact, x) = square_contact(4, &[1, 2]);
         // Beside the edge x = 1 level with the face; just beyond the edge above it;
         // behind the face's inside (an overshoot of the contact layer); beside the edge
         // below the face.
@@ -598,7 +623,10 @@ mod tests {
     fn a_particle_behind_a_face_is_pushed_only_if_it_came_from_the_outside() {
         let (mut contact, x) = square_contact(2, &[]);
         let mut forces = |positions: &[Vec3]| push(&mut contact, &x, positions).0;
-        // Particle 0 enters the layer from the front, particle 1 appears behind the face.
+        // Particle 0 enters the layer from the front, at its edge, and goes on in;
+        // particle 1 appears behind the face.
+        let fp = forces(&[[0.5, 0.5, 0.1], [0.3, 0.3, -0.05]]);
+        assert_eq!(fp, vec![[0.0; 3]; 2]);
         let fp = forces(&[[0.5, 0.5, 0.05], [0.3, 0.3, -0.05]]);
         assert!(fp[0][2] > 0.0 && fp[1] == [0.0; 3], "{fp:?}");
         // Particle 0 overshoots the face: still pushed, by its whole gap.
@@ -616,8 +644,27 @@ mod tests {
     }
 
     #[test]
-    fn a_spring_keeps_the_stiffness_it_engaged_with_when_the_step_shrinks() {
+    fn a_spring_found_inside_the_layer_starts_unloaded_and_never_pulls() {
         let (mut contact, x) = square_contact(1, &[]);
+        let mut at = |z: f64| push(&mut contact, &x, &[[0.5, 0.5, z]]);
+        // Found 0.05 m inside the layer: no force, nothing stored.
+        let (fp, step) = at(0.05);
+        assert_eq!((fp[0], step.pairs, step.stored), ([0.0; 3], 1, 0.0));
+        // 0.01 m deeper: k = 1e5 N/m on the 0.01 m beyond.
+        let (fp, step) = at(0.04);
+        assert!((fp[0][2] - 1e3).abs() < 1e-9, "{fp:?}");
+        assert!((step.stored - 5.0).abs() < 1e-9);
+        // Backing out to 0.07 m: unloaded again, and the spring's zero follows it, so
+        // going back to 0.06 m pushes on 0.01 m only.
+        let (fp, step) = at(0.07);
+        assert_eq!((fp[0], step.stored), ([0.0; 3], 0.0));
+        let (fp, _) = at(0.06);
+        assert!((fp[0][2] - 1e3).abs() < 1e-9, "{fp:?}");
+    }
+
+    #[test]
+    fn a_spring_keeps_the_stiffness_it_engaged_with_when_the_step_shrinks() {
+        let (mut contact, x) = square_contact(1, &[0]);
         // k = 0.1 · 1 kg / (1 ms)² = 1e5 N/m at engagement, gap 0.05 m.
         let (fp, step) = push(&mut contact, &x, &[[0.5, 0.5, 0.05]]);
         assert!((fp[0][2] - 5e3).abs() < 1e-9, "{fp:?}");
@@ -643,33 +690,49 @@ mod tests {
 
     #[test]
     fn the_springs_on_a_face_that_went_away_are_released_into_the_account() {
-        let (mut contact, x) = square_contact(1, &[]);
         let heavy = [1e30; 4];
-        let (_, step) = push_at(&mut contact, &x, &[[0.5, 0.5, 0.04]], 1e-3, heavy);
-        assert_eq!(step.released, 0.0);
-        let held = step.stored;
-        assert!(held > 0.0);
-        // A corner node lost its mass (its elements turned into particles): the face and
-        // its spring are gone, the energy the spring held is booked, the particle is free.
-        let (fp, step) = push_at(
-            &mut contact,
-            &x,
-            &[[0.5, 0.5, 0.03]],
-            1e-3,
-            [1e30, 0.0, 1e30, 1e30],
-        );
-        assert_eq!(fp, vec![[0.0; 3]]);
-        assert_eq!((step.pairs, step.stored), (0, 0.0));
-        assert!((step.released - held).abs() <= 1e-12 * held);
+        // The face goes away: the structure reports its element gone, or a corner node
+        // lost its mass. The energy its spring held is booked, the particle is free.
+        let goes_away = |report_gone: bool, node_mass: [f64; 4]| {
+            let (mut contact, x) = square_contact(1, &[0]);
+            let (_, step) = push_at(&mut contact, &x, &[[0.5, 0.5, 0.04]], 1e-3, heavy);
+            assert_eq!(step.released, 0.0);
+            let held = step.stored;
+            assert!(held > 0.0);
+            contact.on_surface[0] = !report_gone;
+            let (fp, step) = push_at(&mut contact, &x, &[[0.5, 0.5, 0.03]], 1e-3, node_mass);
+            assert_eq!(fp, vec![[0.0; 3]]);
+            assert_eq!((step.pairs, step.stored), (0, 0.0));
+            assert!((step.released - held).abs() <= 1e-12 * held);
+            assert!(contact.engaged.is_empty());
+            // Booked once: the next step releases nothing.
+            let (_, step) = push_at(&mut contact, &x, &[[0.5, 0.5, 0.03]], 1e-3, node_mass);
+            assert_eq!(step.released, 0.0);
+        };
+        goes_away(true, heavy);
+        goes_away(false, [1e30, 0.0, 1e30, 1e30]);
+    }
+
+    #[test]
+    fn a_face_off_the_surface_takes_contact_only_once_uncovered() {
+        let (mut contact, x) = square_contact(1, &[]);
+        contact.on_surface[0] = false;
+        let inside = [[0.5, 0.5, 0.06]];
+        let (fp, step) = push(&mut contact, &x, &inside);
+        assert_eq!((fp, step.pairs), (vec![[0.0; 3]], 0));
         assert!(contact.engaged.is_empty());
-        // Booked once: the next step releases nothing.
-        let (_, step) = push_at(&mut contact, &x, &[[0.5, 0.5, 0.03]], 1e-3, heavy);
-        assert_eq!(step.released, 0.0);
+        // The element across has gone: the face is the crater's wall now, and the
+        // particle already inside its layer meets it unloaded.
+        contact.on_surface[0] = true;
+        let (fp, step) = push(&mut contact, &x, &inside);
+        assert_eq!((fp, step.pairs, step.stored), (vec![[0.0; 3]], 1, 0.0));
+        let (fp, _) = push(&mut contact, &x, &[[0.5, 0.5, 0.05]]);
+        assert!((fp[0][2] - 1e3).abs() < 1e-9, "{fp:?}");
     }
 
     #[test]
     fn contact_forces_are_equal_and_opposite_and_push_out() {
-        let (mut contact, x) = square_contact(1, &[]);
+        let (mut contact, x) = square_contact(1, &[0]);
         let state = State {
             particle_position: &[[0.5, 0.5, 0.05]],
             particle_velocity: &[[0.0, 0.0, -1.0]],

@@ -8,6 +8,7 @@
 //! given a [`Restart`] it continues from one (see [`crate::checkpoint`]).
 use std::collections::{BTreeMap, HashMap};
 use std::io::IsTerminal;
+use std::ops::Range;
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -18,7 +19,7 @@ use hvi_case::{Aabb, LoadedCase};
 use hvi_protocol::checkpoint::{Cadence, CheckpointOptions};
 use hvi_protocol::{
     InterfaceDescription, Message, MessageKind, Record, Role, Summary, attach_particles,
-    split_particles,
+    split_face_states, split_particles,
 };
 use serde::{Deserialize, Serialize};
 
@@ -155,6 +156,12 @@ struct StructureSide {
     position: Vec<Vec3>,
     velocity: Vec<Vec3>,
     groups: Vec<Faces>,
+    /// Each group's faces among all of the description's.
+    group_ranges: Vec<Range<usize>>,
+    /// Per face of the description: latent (inside the structure at the start).
+    latent: Vec<bool>,
+    /// Per face: on the surface now (its start state unless the last report flipped it).
+    on_surface: Vec<bool>,
 }
 
 impl StructureSide {
@@ -178,13 +185,19 @@ impl StructureSide {
             faces.push(nodes);
         }
         let mut groups = Vec::new();
+        let mut group_ranges = Vec::new();
         let mut start = 0;
         for &n in &d.face_groups {
             let end = start + n as usize;
             groups.push(Faces {
                 nodes: faces[start..end].to_vec(),
             });
+            group_ranges.push(start..end);
             start = end;
+        }
+        let mut latent = vec![false; faces.len()];
+        for &f in &d.latent_faces {
+            latent[f as usize] = true;
         }
         let mut s = Self {
             ids: d.records.iter().map(|r| r.id).collect(),
@@ -192,9 +205,27 @@ impl StructureSide {
             position: Vec::new(),
             velocity: Vec::new(),
             groups,
+            group_ranges,
+            on_surface: latent.iter().map(|l| !l).collect(),
+            latent,
         };
         s.update(&d.records);
         Ok(s)
+    }
+
+    /// The surface after a report that names `flipped` (face indices) as not in their
+    /// start state; `false` when an index is out of range.
+    fn flip(&mut self, flipped: &[u64]) -> bool {
+        for (on, latent) in self.on_surface.iter_mut().zip(&self.latent) {
+            *on = !latent;
+        }
+        for &f in flipped {
+            match self.on_surface.get_mut(f as usize) {
+                Some(on) => *on = self.latent[f as usize],
+                None => return false,
+            }
+        }
+        true
     }
 
     fn update(&mut self, records: &[Record]) {
@@ -215,6 +246,8 @@ struct Coupling {
     tied: Vec<Tied>,
     bonded: Vec<Bonded>,
     contact: Vec<Contact>,
+    /// Each contact's faces among the structure's.
+    contact_faces: Vec<Range<usize>>,
     /// Particle index → prescribed (tied slave).
     prescribed: Vec<bool>,
 }
@@ -254,6 +287,7 @@ fn set_up(
         tied: Vec::new(),
         bonded: Vec::new(),
         contact: Vec::new(),
+        contact_faces: Vec::new(),
         prescribed: vec![false; particles.ids.len()],
     };
     let group = |i: usize| -> Result<&Faces, CouplerError> {
@@ -336,14 +370,17 @@ fn set_up(
                         damping: p.damping,
                     });
                 } else {
+                    let faces = group(i)?.clone();
                     c.contact.push(Contact {
                         particles: (0..particles.ids.len()).collect(),
-                        faces: group(i)?.clone(),
+                        on_surface: vec![true; faces.nodes.len()],
+                        faces,
                         thickness: p.tolerance.unwrap_or(0.5 * spacing),
                         stiffness_scale: p.stiffness_scale,
                         damping: p.damping,
                         engaged: BTreeMap::new(),
                     });
+                    c.contact_faces.push(structure.group_ranges[i].clone());
                 }
             }
         }
@@ -605,17 +642,41 @@ pub fn run(
         structure.send(prepare)?;
         let pr = particles.receive(MessageKind::Report, step)?;
         let sr = structure.receive(MessageKind::Report, step)?;
-        if pr.records.len() != ps.ids.len() || sr.records.len() != ss.ids.len() {
+        let Some((node_records, flipped)) = split_face_states(&sr) else {
+            return Err(CouplerError::Partner {
+                partner: structure.name.clone(),
+                step,
+                message: format!(
+                    "its report announces {} faces in {} records",
+                    sr.header.face_states,
+                    sr.records.len()
+                ),
+            });
+        };
+        if pr.records.len() != ps.ids.len() || node_records.len() != ss.ids.len() {
             return Err(CouplerError::Setup(format!(
                 "step {step}: the reports carry {} particle and {} node records, the interface has {} and {}",
                 pr.records.len(),
-                sr.records.len(),
+                node_records.len(),
                 ps.ids.len(),
                 ss.ids.len()
             )));
         }
+        if !ss.flip(&flipped) {
+            return Err(CouplerError::Partner {
+                partner: structure.name.clone(),
+                step,
+                message: format!(
+                    "its report names a face beyond the {} it described",
+                    ss.latent.len()
+                ),
+            });
+        }
+        for (c, range) in coupling.contact.iter_mut().zip(&coupling.contact_faces) {
+            c.on_surface.copy_from_slice(&ss.on_surface[range.clone()]);
+        }
         ps.update(&pr.records);
-        ss.update(&sr.records);
+        ss.update(node_records);
         let dt = hvi_case::step_towards(pr.header.dt.min(sr.header.dt), t_end - time);
         if !(dt.is_finite() && dt > 0.0) {
             return Err(CouplerError::Setup(format!(

@@ -180,6 +180,7 @@ impl Participant for MockWall {
             records: self.records(),
             faces,
             face_groups: vec![self.faces.len() as u64; self.groups],
+            latent_faces: Vec::new(),
         })
     }
 
@@ -192,6 +193,7 @@ impl Participant for MockWall {
         Ok(Report {
             dt: f64::INFINITY,
             records: self.records(),
+            ..Report::default()
         })
     }
 
@@ -367,6 +369,7 @@ impl Participant for MockLoads {
         Ok(Report {
             dt: f64::INFINITY,
             records: self.records(),
+            ..Report::default()
         })
     }
 

@@ -11,6 +11,8 @@
 //! * [`model`]: the mesh of a case's `[fem]` table (schema in `hvi_case::fem`).
 //! * [`solver`]: [`FemSolver`], the time integration and the element kernel.
 //! * [`metrics`], [`output`], [`run`]: case metrics, output files, the run loop.
+//! * [`surface`]: the faces the interfaces see, and the crater wall the hybrid zone
+//!   uncovers.
 //!
 //! The coupler drives [`FemSolver`]: [`FemSolver::new`] from a loaded case,
 //! [`FemSolver::stable_dt`], [`FemSolver::step`], node kinematics through
@@ -39,6 +41,9 @@ pub mod participant;
 pub mod run;
 pub mod solver;
 pub mod state;
+pub mod surface;
+#[cfg(test)]
+mod testing;
 
 pub use error::{FemError, MeshError};
 pub use mesh::Mesh;

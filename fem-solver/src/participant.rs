@@ -1,5 +1,7 @@
 //! The FE solver as a coupling participant (a structure): it offers the nodes and faces
-//! of the segment sets that the case's interfaces name, takes external nodal forces and
+//! of the segment sets that the case's interfaces name (with the latent faces of
+//! [`crate::surface`] under penalty contact on a hybrid part, and each step the faces
+//! whose state changed), takes external nodal forces and
 //! the slave mass carried by its nodes, and answers each step with its new nodal
 //! kinematics.
 //!
@@ -28,6 +30,7 @@ use crate::hybrid::ElementParticle;
 use crate::metrics::Recorder;
 use crate::output::{Output, OutputMark};
 use crate::solver::{FemCheckpoint, FemSolver};
+use crate::surface::InterfaceSurface;
 use crate::{FemError, metrics};
 
 /// Name under which the FE solver joins a coupled run.
@@ -52,6 +55,7 @@ struct Checkpoint {
 pub struct FemParticipant {
     loaded: LoadedCase,
     solver: FemSolver,
+    surface: InterfaceSurface,
     /// Interface nodes (node indices), ascending.
     nodes: Vec<u32>,
     out_dir: Option<PathBuf>,
@@ -92,9 +96,9 @@ impl FemParticipant {
         out: Option<PathBuf>,
     ) -> Result<Self, FemError> {
         let solver = FemSolver::new(loaded, threads)?;
-        let mut nodes: Vec<u32> = Vec::new();
-        for (key, name) in coupled_segment_sets(loaded) {
-            let Some(faces) = solver.segment_set(&name) else {
+        let sets = coupled_segment_sets(loaded);
+        for (key, name) in &sets {
+            if solver.segment_set(name).is_none() {
                 let known: Vec<&str> = solver
                     .mesh()
                     .segment_sets
@@ -109,9 +113,11 @@ impl FemParticipant {
                         known.join(", ")
                     ),
                 ));
-            };
-            nodes.extend(faces.iter().flatten());
+            }
         }
+        let names: Vec<String> = sets.into_iter().map(|(_, name)| name).collect();
+        let surface = InterfaceSurface::new(loaded, &solver, &names);
+        let mut nodes: Vec<u32> = surface.faces().iter().flatten().copied().collect();
         nodes.sort_unstable();
         nodes.dedup();
         let recorder = match loaded.case.metrics {
@@ -121,6 +127,7 @@ impl FemParticipant {
         Ok(Self {
             loaded: loaded.clone(),
             solver,
+            surface,
             nodes,
             out_dir: out,
             output: None,
@@ -241,17 +248,16 @@ impl Participant for FemParticipant {
 
     /// The interface nodes and faces (the outputs open at the first `prepare`).
     fn initialise(&mut self) -> Result<InterfaceDescription, ParticipantError> {
-        let mut faces = Vec::new();
-        let mut face_groups = Vec::new();
-        for (_, name) in coupled_segment_sets(&self.loaded) {
-            let set = self.solver.segment_set(&name).unwrap_or_default();
-            faces.extend(set.iter().map(|f| f.map(u64::from)));
-            face_groups.push(set.len() as u64);
-        }
         Ok(InterfaceDescription {
             records: self.nodes.iter().map(|&n| self.node_record(n)).collect(),
-            faces,
-            face_groups,
+            faces: self
+                .surface
+                .faces()
+                .iter()
+                .map(|f| f.map(u64::from))
+                .collect(),
+            face_groups: self.surface.groups().to_vec(),
+            latent_faces: self.surface.latent(),
         })
     }
 
@@ -278,6 +284,7 @@ impl Participant for FemParticipant {
         Ok(Report {
             dt: self.solver.stable_dt(),
             records: self.nodes.iter().map(|&n| self.node_record(n)).collect(),
+            flipped_faces: self.surface.flipped(self.solver.element_eroded()),
         })
     }
 

@@ -512,6 +512,7 @@ impl Participant for SphParticipant {
         Ok(Report {
             dt,
             records: (0..self.candidates.len()).map(|c| self.record(c)).collect(),
+            ..Report::default()
         })
     }
 

@@ -87,13 +87,14 @@ fn eroding_hybrid_elements_become_particles_with_mass_and_momentum_conserved() {
     let _ = std::fs::remove_dir_all(shm);
 }
 
-/// (d) of the hybrid-zone brief. Measured: 1.06 % (the same case with plain erosion,
-/// `hybrid = false`: 0.85 %). It was 27 % while contact caught particles beside a
-/// crater's rim, 16.8 % while it caught particles behind a face that had not come in
-/// from the outside, and 4.2 % while a pair's stiffness followed the shrinking step and
-/// the springs on a face that went away vanished from the account (see `Contact` in
-/// `coupler/src/interface.rs`). What is left comes from springs that start mid-step
-/// already compressed (up to +0.16 J of 51 J in one step) and from conversions.
+/// (d) of the hybrid-zone brief. Measured: 1.23 %, with the crater's wall the
+/// conversions uncover in the contact surface (the same case with plain erosion,
+/// `hybrid = false`: 0.49 %, 0.85 % before springs started unloaded). It was 27 %
+/// while contact caught particles beside a crater's rim, 16.8 % while it caught particles behind a face that had not come in
+/// from the outside, 4.2 % while a pair's stiffness followed the shrinking step and
+/// the springs on a face that went away vanished from the account, and 5.8 % with the
+/// crater's wall while a spring found inside its layer started loaded by its whole gap
+/// (see `Contact` in `coupler/src/interface.rs`).
 #[test]
 fn the_hybrid_plate_keeps_its_energy_accounted_within_two_percent() {
     let out = run("energy", "threads");

@@ -41,7 +41,9 @@ use iceoryx2::prelude::ZeroCopySend;
 /// Version 3: `Checkpoint` and `Restore` name a folder in their text; `Summary` carries
 /// the mass. Version 4: `Advanced` from the structure and `Advance` to the particles
 /// carry the particles of the hybrid zone ([`Header::particles`], [`NewParticle`]).
-pub const PROTOCOL_VERSION: u32 = 4;
+/// Version 5: the structure's `Interface` names its latent faces and its `Report` the
+/// faces whose state changed ([`Header::face_states`]).
+pub const PROTOCOL_VERSION: u32 = 5;
 
 /// Bytes of free text in a header (error messages, partner names, checkpoint folders).
 pub const TEXT_LEN: usize = 512;
@@ -143,6 +145,11 @@ pub struct Header {
     /// `Interface` from a structure: how many face groups follow the corners (one
     /// record each, `id` = its number of faces); zero otherwise.
     pub face_groups: u64,
+    /// `Interface` from a structure: how many latent-face records end it (`id` = index
+    /// of the face in the description: inside the structure at the start, a face the
+    /// hybrid zone may uncover). `Report` from a structure: how many face records end
+    /// it (`id` = face index), the faces whose state is not their start state.
+    pub face_states: u64,
     /// `Advanced` from a structure, `Advance` to the particles: how many particles of the
     /// hybrid zone follow the records ([`NewParticle`], two records each, at the end);
     /// zero otherwise.
@@ -172,6 +179,7 @@ impl Header {
             count: 0,
             face_corners: 0,
             face_groups: 0,
+            face_states: 0,
             particles: 0,
             status: 0,
             role: 0,
@@ -221,9 +229,9 @@ impl Header {
 ///
 /// | message | particles | structure |
 /// |---|---|---|
-/// | `Interface` | candidate particles: id, mass, position, velocity | nodes: id, mass, position, velocity; then 4 records per face (corner node ids in `id`, counter-clockwise seen from outside); then one record per face group (`id` = its face count) |
+/// | `Interface` | candidate particles: id, mass, position, velocity | nodes: id, mass, position, velocity; then 4 records per face (corner node ids in `id`, counter-clockwise seen from outside); then one record per face group (`id` = its face count); then one record per latent face (`id` = face index) |
 /// | `Couple` | slave (prescribed) particles: id | nodes with added mass: id, mass |
-/// | `Report` | id, mass, position, velocity (v^{n−½}), force (its own SPH sum at tⁿ) | id, mass (own plus added), position, velocity |
+/// | `Report` | id, mass, position, velocity (v^{n−½}), force (its own SPH sum at tⁿ) | id, mass (own plus added), position, velocity; then one record per face not in its start state (`id` = face index) |
 /// | `Advance` | id, velocity (prescribed, slaves), force (external, others) | id, force (external) |
 /// | `Advanced` | none | id, position (x^{n+1}), velocity (v^{n+½}) |
 #[repr(C)]
@@ -310,11 +318,16 @@ pub struct InterfaceDescription {
     /// Structure only: `faces` split into consecutive groups, one per `[[interfaces]]`
     /// entry of the case in its order (the faces of that entry's `fe_segments`).
     pub face_groups: Vec<u64>,
+    /// Structure only: the latent faces (indices into `faces`), inside the structure at
+    /// the start: they take no contact until a [`Report`] names them uncovered. Every
+    /// other face starts on the surface.
+    pub latent_faces: Vec<u64>,
 }
 
 impl InterfaceDescription {
     /// Packs the description into `Interface` records: nodes, then four corner records
-    /// per face (`id` = node id), then one record per face group (`id` = face count).
+    /// per face (`id` = node id), then one record per face group (`id` = face count),
+    /// then one record per latent face (`id` = face index).
     pub fn into_message(self, step: u64) -> Message {
         let mut records = self.records;
         for face in &self.faces {
@@ -328,31 +341,37 @@ impl InterfaceDescription {
             ..Record::default()
         }));
         let mut m = Message::new(MessageKind::Interface, step, records);
+        attach_face_states(&mut m, &self.latent_faces);
         m.header.face_corners = 4 * self.faces.len() as u64;
         m.header.face_groups = self.face_groups.len() as u64;
         m
     }
 
-    /// Unpacks an `Interface` message; `None` when its counts do not add up.
+    /// Unpacks an `Interface` message; `None` when its counts do not add up or a latent
+    /// face index is out of range.
     pub fn from_message(m: &Message) -> Option<Self> {
+        let (records, latent_faces) = split_face_states(m)?;
         let corners = usize::try_from(m.header.face_corners).ok()?;
         let groups = usize::try_from(m.header.face_groups).ok()?;
-        let nodes = m.records.len().checked_sub(corners + groups)?;
+        let nodes = records.len().checked_sub(corners.checked_add(groups)?)?;
         if !corners.is_multiple_of(4) {
             return None;
         }
-        let faces: Vec<[u64; 4]> = m.records[nodes..nodes + corners]
+        let faces: Vec<[u64; 4]> = records[nodes..nodes + corners]
             .chunks_exact(4)
             .map(|c| [c[0].id, c[1].id, c[2].id, c[3].id])
             .collect();
-        let face_groups: Vec<u64> = m.records[nodes + corners..].iter().map(|r| r.id).collect();
-        if face_groups.iter().sum::<u64>() != faces.len() as u64 {
+        let face_groups: Vec<u64> = records[nodes + corners..].iter().map(|r| r.id).collect();
+        if face_groups.iter().sum::<u64>() != faces.len() as u64
+            || latent_faces.iter().any(|&f| f >= faces.len() as u64)
+        {
             return None;
         }
         Some(Self {
-            records: m.records[..nodes].to_vec(),
+            records: records[..nodes].to_vec(),
             faces,
             face_groups,
+            latent_faces,
         })
     }
 }
@@ -363,6 +382,40 @@ pub struct Report {
     /// Largest stable time step (s) the participant accepts for this step.
     pub dt: f64,
     pub records: Vec<Record>,
+    /// Structure only: the faces (indices into its [`InterfaceDescription::faces`])
+    /// whose state is not their start state: faces of the surface whose elements have
+    /// gone, latent faces uncovered. Empty for particles.
+    pub flipped_faces: Vec<u64>,
+}
+
+impl Report {
+    /// The `Report` message of `step` (the time is the master's to set).
+    pub fn into_message(self, step: u64) -> Message {
+        let mut m = Message::new(MessageKind::Report, step, self.records);
+        attach_face_states(&mut m, &self.flipped_faces);
+        m.header.dt = self.dt;
+        m
+    }
+}
+
+/// Appends one record per face index (`id`) to `message` and counts them in its header
+/// (`face_states`).
+fn attach_face_states(message: &mut Message, faces: &[u64]) {
+    message.records.extend(faces.iter().map(|&id| Record {
+        id,
+        ..Record::default()
+    }));
+    message.header.face_states = faces.len() as u64;
+    message.header.count = message.records.len() as u64;
+}
+
+/// Splits the face records that end `message` off it (see [`Header::face_states`]): its
+/// other records and the face indices; `None` when the count does not fit the records.
+pub fn split_face_states(message: &Message) -> Option<(&[Record], Vec<u64>)> {
+    let n = usize::try_from(message.header.face_states).ok()?;
+    let own = message.records.len().checked_sub(n)?;
+    let faces = message.records[own..].iter().map(|r| r.id).collect();
+    Some((&message.records[..own], faces))
 }
 
 /// What a participant answers after advancing.
@@ -563,4 +616,56 @@ pub trait Channel: Send {
     fn send(&mut self, message: Message) -> Result<(), TransportError>;
     /// Waits at most `deadline` for the next message, checking that the partner lives.
     fn receive(&mut self, deadline: Duration) -> Result<Message, TransportError>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn node(id: u64) -> Record {
+        Record {
+            id,
+            mass: 1.0,
+            position: [id as f64, 0.0, 0.0],
+            ..Record::default()
+        }
+    }
+
+    #[test]
+    fn an_interface_description_travels_with_its_latent_faces() {
+        let d = InterfaceDescription {
+            records: (10..16).map(node).collect(),
+            faces: vec![[10, 11, 12, 13], [12, 13, 14, 15], [13, 12, 14, 15]],
+            face_groups: vec![1, 2],
+            latent_faces: vec![2],
+        };
+        let m = d.clone().into_message(0);
+        assert_eq!(m.header.count, m.records.len() as u64);
+        assert_eq!(InterfaceDescription::from_message(&m), Some(d.clone()));
+        // A latent face beyond the faces, or a count beyond the records, is refused.
+        let mut beyond = d.clone();
+        beyond.latent_faces = vec![3];
+        assert_eq!(
+            InterfaceDescription::from_message(&beyond.into_message(0)),
+            None
+        );
+        let mut m = d.into_message(0);
+        m.header.face_states = m.records.len() as u64 + 1;
+        assert_eq!(InterfaceDescription::from_message(&m), None);
+    }
+
+    #[test]
+    fn a_report_carries_its_flipped_faces_after_its_records() {
+        let r = Report {
+            dt: 1e-9,
+            records: (0..3).map(node).collect(),
+            flipped_faces: vec![4, 7],
+        };
+        let m = r.clone().into_message(5);
+        assert_eq!((m.header.dt, m.header.step), (1e-9, 5));
+        let (records, flipped) = split_face_states(&m).expect("counts fit");
+        assert_eq!((records, flipped), (r.records.as_slice(), r.flipped_faces));
+        let plain = Report::default().into_message(0);
+        assert_eq!(split_face_states(&plain), Some((&[][..], Vec::new())));
+    }
 }

@@ -50,8 +50,7 @@ pub fn serve(
                 .couple(&message.records)
                 .map(|()| Message::new(MessageKind::Coupled, header.step, Vec::new())),
             Some(MessageKind::Prepare) => participant.prepare().map(|r| {
-                let mut m = Message::new(MessageKind::Report, header.step, r.records);
-                m.header.dt = r.dt;
+                let mut m = r.into_message(header.step);
                 m.header.time = header.time;
                 m
             }),

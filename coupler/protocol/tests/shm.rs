@@ -54,6 +54,7 @@ impl Participant for Echo {
         Ok(Report {
             dt: 1e-7,
             records: self.interface.clone(),
+            ..Report::default()
         })
     }
     fn advance(&mut self, _dt: f64, records: &[Record]) -> Result<Advanced, ParticipantError> {

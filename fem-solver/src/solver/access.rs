@@ -178,6 +178,11 @@ impl FemSolver {
         c
     }
 
+    /// Whether the elements of part `part` turn into particles when they erode.
+    pub fn part_is_hybrid(&self, part: usize) -> bool {
+        self.hybrid.get(part).is_some_and(Option::is_some)
+    }
+
     /// Index of the part called `name`.
     pub fn part_index(&self, name: &str) -> Option<usize> {
         self.parts.iter().position(|p| p.name == name)

@@ -1,17 +1,9 @@
 //! Unit tests of the solver's element skipping.
 use super::*;
 
-/// A one-thread solver of the case `body` (TOML after its `material_library` line),
-/// written to a scratch folder as `<name>.toml`.
+/// A one-thread solver of the case `body` (see [`crate::testing::case_of`]).
 fn solver_of(name: &str, body: &str) -> FemSolver {
-    let dir = std::env::temp_dir().join(format!("fem-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    let lib = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/materials.toml");
-    let path = dir.join(format!("{name}.toml"));
-    let case = format!("material_library = {:?}\n{body}", lib.display().to_string());
-    std::fs::write(&path, case).expect("case file");
-    let loaded = hvi_case::load(&path, None, &[]).expect("case");
-    FemSolver::new(&loaded, 1).expect("solver")
+    FemSolver::new(&crate::testing::case_of(name, body), 1).expect("solver")
 }
 
 /// A 12 × 12 × 4 Al plate whose corner x, y < 1.5 mm moves at 200 m/s in z: the rest
