@@ -231,7 +231,7 @@ impl SphParticipant {
                 Some(CaseMeasurement {
                     measurement,
                     contact,
-                    at: (contact + c.time.measure).min(c.time.end),
+                    at: c.time.measurement_time(contact),
                     taken: None,
                     case: c.name.clone(),
                     resolution: case.resolution.clone().unwrap_or_default(),
@@ -772,7 +772,7 @@ impl Participant for SphParticipant {
         self.coupled = c.coupled;
         self.measurement = c.measurement;
         if let Some(d) = self.measurement.as_mut() {
-            let at = (d.contact + self.time.measure).min(self.time.end);
+            let at = self.time.measurement_time(d.contact);
             let taken_at = d.taken.map(|_| d.at);
             let eps = 1e-9 * self.time.end;
             if !d

@@ -120,7 +120,7 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
     let particles = solver.particles.len();
     let (mut measurement, contact) = Measurement::new(case, &solver)?;
     let t_end = c.time.end;
-    let t_measure = (contact + c.time.measure).min(t_end);
+    let t_measure = c.time.measurement_time(contact);
 
     let (mut outputs, restart) =
         checkpoint::open(case, &options.out, options.checkpoint.restart.as_deref())?;

@@ -79,6 +79,14 @@ pub struct TimeSettings {
     pub measure: f64,
 }
 
+impl TimeSettings {
+    /// When a run first in contact at `contact` (s) measures: `measure` after it, at
+    /// most at the end (s).
+    pub fn measurement_time(&self, contact: f64) -> f64 {
+        (contact + self.measure).min(self.end)
+    }
+}
+
 /// The step (s) that approaches a `remaining` interval (s) in equal steps no longer than
 /// `stable_dt` (s): `remaining / ⌈remaining / stable_dt⌉`. The solvers end each interval
 /// (an output time, the end time) with it instead of one truncated step: the kinetic
