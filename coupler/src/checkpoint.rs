@@ -61,6 +61,8 @@ pub struct LoopState {
     /// Each contact interface's engaged particles, ascending, with their springs (see
     /// [`crate::interface::Contact`]).
     pub contact_engaged: Vec<Vec<(usize, crate::interface::Engagement)>>,
+    /// Each bonded tie's released slaves (indices into its slaves), ascending.
+    pub bonds_released: Vec<Vec<usize>>,
     /// What the run measured so far (its wall-clock times are not kept).
     pub run: CoupledRun,
 }

@@ -105,6 +105,7 @@ pub fn run_coupled(
             "max_penetration_m": measured.max_penetration,
             "max_bond_stretch_m": measured.max_bond_stretch,
             "converted_particles": measured.converted,
+            "released_bonds": measured.released_bonds,
         },
         "energy": {
             "initial_j": e0,

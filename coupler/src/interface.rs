@@ -33,6 +33,8 @@ pub enum InterfaceError {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Attachment {
     pub particle: usize,
+    /// The face (index into its interface's faces).
+    pub face: usize,
     pub nodes: [usize; 4],
     pub weights: [f64; 4],
     /// Slave position minus its projection point at set-up (m), kept by the bonded tie.
@@ -95,6 +97,7 @@ pub fn attach(
         match best {
             Some((f, pr)) if pr.distance <= tolerance => out.push(Attachment {
                 particle: s,
+                face: f,
                 nodes: faces.nodes[f],
                 weights: shape(pr.xi, pr.eta),
                 offset: sub(p, pr.point),
@@ -238,23 +241,35 @@ fn apply(s: &Attachment, f: Vec3, particle_force: &mut [Vec3], node_force: &mut 
 
 /// Bonded penalty tie: each slave is held to its projection point (plus its set-up
 /// offset) by a damped spring in every direction.
+///
+/// The tie follows the structure's boundary: when its face leaves the surface (the
+/// element under it erodes, or the hybrid zone turns it into particles) the slave is
+/// released for good, a free particle from then on, and the energy its spring held,
+/// ½ k |d|² at that step, is booked as [`PenaltyStep::released`].
 #[derive(Clone, Debug)]
 pub struct Bonded {
     pub slaves: Vec<Attachment>,
     pub stiffness_scale: f64,
     pub damping: f64,
+    /// Per face of the interface: on the structure's surface now.
+    pub on_surface: Vec<bool>,
+    /// Per slave: released (its face left the surface).
+    pub released: Vec<bool>,
 }
 
 impl Bonded {
     pub fn add_forces(
-        &self,
+        &mut self,
         dt: f64,
         state: &State<'_>,
         particle_force: &mut [Vec3],
         node_force: &mut [Vec3],
     ) -> PenaltyStep {
         let mut step = PenaltyStep::default();
-        for s in &self.slaves {
+        for (s, released) in self.slaves.iter().zip(&mut self.released) {
+            if *released {
+                continue;
+            }
             let (k, c) = spring(
                 self.stiffness_scale,
                 self.damping,
@@ -264,6 +279,11 @@ impl Bonded {
             );
             let anchor = interpolate(s, state.node_position);
             let stretch = sub(sub(state.particle_position[s.particle], anchor), s.offset);
+            if !self.on_surface[s.face] {
+                *released = true;
+                step.released += 0.5 * k * dot(stretch, stretch);
+                continue;
+            }
             let rate = sub(
                 state.particle_velocity[s.particle],
                 interpolate(s, state.node_velocity),
@@ -406,6 +426,7 @@ impl Contact {
             let along = dot(sub(p, pr.point), pr.normal);
             let s = Attachment {
                 particle: i,
+                face: live[f],
                 nodes: self.faces.nodes[live[f]],
                 weights: shape(pr.xi, pr.eta),
                 offset: [0.0; 3],
@@ -711,6 +732,51 @@ mod tests {
         };
         goes_away(true, heavy);
         goes_away(false, [1e30, 0.0, 1e30, 1e30]);
+    }
+
+    #[test]
+    fn a_bond_whose_face_leaves_the_surface_is_released_with_its_energy_booked_once() {
+        let (faces, x) = square();
+        let mut bonded = Bonded {
+            slaves: vec![Attachment {
+                particle: 0,
+                face: 0,
+                nodes: faces.nodes[0],
+                weights: shape(0.0, 0.0),
+                offset: [0.0; 3],
+            }],
+            stiffness_scale: 0.1,
+            damping: 0.0,
+            on_surface: vec![true],
+            released: vec![false],
+        };
+        let pull = |bonded: &mut Bonded| {
+            let state = State {
+                particle_position: &[[0.5, 0.5, 0.01]],
+                particle_velocity: &[[0.0; 3]],
+                particle_mass: &[1.0],
+                node_position: &x,
+                node_velocity: &[[0.0; 3]; 4],
+                node_mass: &[f64::INFINITY; 4],
+            };
+            let mut fp = vec![[0.0; 3]];
+            let mut fnode = vec![[0.0; 3]; 4];
+            let step = bonded.add_forces(1e-3, &state, &mut fp, &mut fnode);
+            (fp[0], step)
+        };
+        // k = 0.1 · 1 kg / (1 ms)² = 1e5 N/m on a 0.01 m stretch.
+        let (f, step) = pull(&mut bonded);
+        assert!((f[2] + 1e3).abs() < 1e-9, "{f:?}");
+        assert_eq!((step.pairs, step.released), (1, 0.0));
+        // The element under the face turned into particles: the slave is free, and the
+        // 5 J its spring held are booked once.
+        bonded.on_surface[0] = false;
+        let (f, step) = pull(&mut bonded);
+        assert_eq!((f, step.pairs), ([0.0; 3], 0));
+        assert!((step.released - 5.0).abs() < 1e-9, "{step:?}");
+        let (f, step) = pull(&mut bonded);
+        assert_eq!((f, step.pairs, step.released), ([0.0; 3], 0, 0.0));
+        assert_eq!(bonded.released, vec![true]);
     }
 
     #[test]

@@ -76,6 +76,9 @@ pub struct CoupledRun {
     /// Particles the structure's hybrid elements turned into (handed to the particles).
     #[serde(default)]
     pub converted: u64,
+    /// Bonded slaves released because their face left the surface.
+    #[serde(default)]
+    pub released_bonds: u64,
     /// Ids of those that became interface candidates (penalty contact), in order; they
     /// follow the `particles` candidates of the set-up.
     #[serde(default)]
@@ -246,7 +249,8 @@ struct Coupling {
     tied: Vec<Tied>,
     bonded: Vec<Bonded>,
     contact: Vec<Contact>,
-    /// Each contact's faces among the structure's.
+    /// Each bonded tie's and each contact's faces among the structure's.
+    bonded_faces: Vec<Range<usize>>,
     contact_faces: Vec<Range<usize>>,
     /// Particle index → prescribed (tied slave).
     prescribed: Vec<bool>,
@@ -287,6 +291,7 @@ fn set_up(
         tied: Vec::new(),
         bonded: Vec::new(),
         contact: Vec::new(),
+        bonded_faces: Vec::new(),
         contact_faces: Vec::new(),
         prescribed: vec![false; particles.ids.len()],
     };
@@ -365,10 +370,13 @@ fn set_up(
                         tolerance,
                     )?;
                     c.bonded.push(Bonded {
+                        released: vec![false; attached.len()],
                         slaves: attached,
                         stiffness_scale: p.stiffness_scale,
                         damping: p.damping,
+                        on_surface: vec![true; group(i)?.nodes.len()],
                     });
+                    c.bonded_faces.push(structure.group_ranges[i].clone());
                 } else {
                     let faces = group(i)?.clone();
                     c.contact.push(Contact {
@@ -550,6 +558,7 @@ pub fn run(
         mut dt_prev,
         mut next_history,
         contact_engaged,
+        bonds_released,
         run: _,
     } = match restart {
         Some(r) => {
@@ -584,6 +593,11 @@ pub fn run(
     };
     for (c, engaged) in coupling.contact.iter_mut().zip(contact_engaged) {
         c.engaged = engaged.into_iter().collect();
+    }
+    for (b, released) in coupling.bonded.iter_mut().zip(bonds_released) {
+        for j in released {
+            b.released[j] = true;
+        }
     }
     let start_time = time;
     let mut cadence = Cadence::new(options.checkpoint.every, time);
@@ -631,6 +645,11 @@ pub fn run(
                     .iter()
                     .map(|c| c.engaged.iter().map(|(&i, &e)| (i, e)).collect())
                     .collect(),
+                bonds_released: coupling
+                    .bonded
+                    .iter()
+                    .map(|b| (0..b.released.len()).filter(|&j| b.released[j]).collect())
+                    .collect(),
                 run: run.clone(),
             };
             crate::checkpoint::write(loaded, o, &state)?;
@@ -672,6 +691,9 @@ pub fn run(
                 ),
             });
         }
+        for (b, range) in coupling.bonded.iter_mut().zip(&coupling.bonded_faces) {
+            b.on_surface.copy_from_slice(&ss.on_surface[range.clone()]);
+        }
         for (c, range) in coupling.contact.iter_mut().zip(&coupling.contact_faces) {
             c.on_surface.copy_from_slice(&ss.on_surface[range.clone()]);
         }
@@ -698,12 +720,13 @@ pub fn run(
             node_mass: &ss.mass,
         };
         let mut penalty = PenaltyStep::default();
-        for b in &coupling.bonded {
+        for b in &mut coupling.bonded {
             let s = b.add_forces(dt, &state, &mut particle_force, &mut node_force);
             run.max_bond_stretch = run.max_bond_stretch.max(s.max_gap);
             penalty.pairs += s.pairs;
             penalty.stored += s.stored;
             penalty.damping_power += s.damping_power;
+            penalty.released += s.released;
         }
         for c in &mut coupling.contact {
             let s = c.add_forces(dt, &state, &mut particle_force, &mut node_force);
@@ -835,6 +858,12 @@ pub fn run(
     }
     run.steps = step;
     run.time = time;
+    run.released_bonds = coupling
+        .bonded
+        .iter()
+        .flat_map(|b| &b.released)
+        .filter(|&&r| r)
+        .count() as u64;
     particles.request(
         Message::new(MessageKind::Finalise, step, Vec::new()),
         MessageKind::Done,

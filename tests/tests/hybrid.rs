@@ -1,6 +1,7 @@
 //! The hybrid zone (DESIGN.md, Coupling) end to end: `cases/hybrid-plate.toml`, a
 //! sphere on a free plate whose eroding elements become SPH particles, run by the
-//! `coupler` binary over threads and over shared memory.
+//! `coupler` binary over threads and over shared memory, and `cases/hybrid-joint.toml`,
+//! the same sphere on the joint where an SPH plate is bonded to a hybrid FE plate.
 use std::path::Path;
 
 use hvi_e2e::{coupler, metrics, scratch};
@@ -23,13 +24,19 @@ fn history(out: &Path) -> Vec<std::collections::BTreeMap<String, f64>> {
         .collect()
 }
 
-/// Runs the case over `transport` into a scratch folder of its own for each `test`
-/// (the tests run side by side).
+/// Runs `cases/hybrid-plate.toml` over `transport` into a scratch folder of its own for
+/// each `test` (the tests run side by side).
 fn run(test: &str, transport: &str) -> std::path::PathBuf {
-    let out = scratch(&format!("hybrid-plate-{test}-{transport}"));
+    run_case("hybrid-plate", test, transport)
+}
+
+/// Runs `cases/<case>.toml` as [`run`] does.
+fn run_case(case: &str, test: &str, transport: &str) -> std::path::PathBuf {
+    let out = scratch(&format!("{case}-{test}-{transport}"));
+    let file = format!("cases/{case}.toml");
     let o = coupler(&[
         "run",
-        "cases/hybrid-plate.toml",
+        &file,
         "--threads",
         "1",
         "--quiet",
@@ -46,24 +53,19 @@ fn run(test: &str, transport: &str) -> std::path::PathBuf {
     out
 }
 
-#[test]
-fn eroding_hybrid_elements_become_particles_with_mass_and_momentum_conserved() {
-    let out = run("conversion", "threads");
-    let m = metrics(&out);
-    let converted = m["interface"]["converted_particles"].as_u64().unwrap_or(0);
-    assert!(converted >= 10, "only {converted} elements converted: {m}");
-    let rows = history(&out);
+/// (b) The model's mass (SPH + FE nodes + removed) at every step, and (c) its momentum
+/// at the steps where elements turned into particles: no constraint, no symmetry
+/// plane, so neither may change beyond round-off.
+fn mass_and_momentum_hold_across_conversions(out: &Path) {
+    let rows = history(out);
     let first = &rows[0];
     let m0 = first["mass_kg"];
     let p_scale = first["momentum_z"].abs();
     let mut conversions = 0;
     for w in rows.windows(2) {
         let (before, after) = (&w[0], &w[1]);
-        // (b) mass: SPH + FE nodes (+ removed), across every step.
         let dm = (after["mass_kg"] - m0).abs() / m0;
         assert!(dm <= 1e-12, "t = {:e} s: mass off by {dm:e}", after["t_s"]);
-        // (c) momentum at the steps where elements turned into particles: no
-        // constraint, no symmetry plane, so it must not change beyond round-off.
         if after["active_elements"] < before["active_elements"] {
             conversions += 1;
             for k in ["momentum_x", "momentum_y", "momentum_z"] {
@@ -73,6 +75,15 @@ fn eroding_hybrid_elements_become_particles_with_mass_and_momentum_conserved() {
         }
     }
     assert!(conversions > 0);
+}
+
+#[test]
+fn eroding_hybrid_elements_become_particles_with_mass_and_momentum_conserved() {
+    let out = run("conversion", "threads");
+    let m = metrics(&out);
+    let converted = m["interface"]["converted_particles"].as_u64().unwrap_or(0);
+    assert!(converted >= 10, "only {converted} elements converted: {m}");
+    mass_and_momentum_hold_across_conversions(&out);
     // The particles joined the SPH side: 280 projectile particles plus the converted.
     assert_eq!(m["particles"].as_u64(), Some(280 + converted), "{m}");
     assert_eq!(m["elements"].as_u64(), Some(288 - converted), "{m}");
@@ -99,6 +110,24 @@ fn eroding_hybrid_elements_become_particles_with_mass_and_momentum_conserved() {
 fn the_hybrid_plate_keeps_its_energy_accounted_within_two_percent() {
     let out = run("energy", "threads");
     let m = metrics(&out);
+    let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
+    assert!(energy.abs() <= 0.02, "energy balance {energy}");
+    let _ = std::fs::remove_dir_all(out);
+}
+
+/// The bonded tie follows the FE half's new edge: the slaves on the faces of converted
+/// elements are released (and the energy their springs held booked), the faces the
+/// conversions uncover take contact, and the model keeps its mass, momentum and energy.
+/// Measured: 66 conversions, 0.45 % energy balance.
+#[test]
+fn a_bonded_tie_releases_the_slaves_of_converted_elements_and_keeps_the_balances() {
+    let out = run_case("hybrid-joint", "bonded", "threads");
+    let m = metrics(&out);
+    let converted = m["interface"]["converted_particles"].as_u64().unwrap_or(0);
+    let released = m["interface"]["released_bonds"].as_u64().unwrap_or(0);
+    assert!(converted >= 10, "only {converted} elements converted: {m}");
+    assert!(released > 0, "no bonded slave released: {m}");
+    mass_and_momentum_hold_across_conversions(&out);
     let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
     assert!(energy.abs() <= 0.02, "energy balance {energy}");
     let _ = std::fs::remove_dir_all(out);

@@ -199,8 +199,9 @@ fn a_coupled_run_over_shared_memory_restarts_bitwise() {
 fn a_hybrid_run_restarts_bitwise_with_the_crater_wall_it_uncovered() {
     // The checkpoint at 0.6 µs of 1 µs falls after the first conversions: the restored
     // run must rebuild the contact surface from the restored elements, and its springs
-    // (stiffness, unloaded gap) from the checkpoint.
+    // (stiffness, unloaded gap) and released bonds from the checkpoint.
     restarts_bitwise("cases/hybrid-plate.toml", "0.6e-6", "threads");
+    restarts_bitwise("cases/hybrid-joint.toml", "0.6e-6", "threads");
 }
 
 #[test]

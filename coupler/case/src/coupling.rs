@@ -56,7 +56,8 @@ pub struct PenaltyInterface {
     pub sph_parts: Vec<String>,
     pub fe_segments: String,
     /// Bonded: the particles inside `slaves` are held to their projection points on the
-    /// faces by the penalty spring in every direction (an alternative to tied).
+    /// faces by the penalty spring in every direction (an alternative to tied, and the
+    /// one a hybrid part takes: a slave whose face leaves the surface is released).
     #[serde(default)]
     pub bonded: bool,
     /// Bonded only: the box of bonded particles.

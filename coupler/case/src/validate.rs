@@ -501,19 +501,18 @@ fn check_hybrid(case: &Case, c: &Checker<'_, '_>, sph_parts: &[&str]) -> Check {
         }
         let prefix = format!("{}.", p.name);
         for (i, interface) in case.interfaces.iter().enumerate() {
-            let tied_to = match interface {
-                Interface::Tied(t) => Some(&t.fe_segments),
-                Interface::Penalty(q) if q.bonded => Some(&q.fe_segments),
-                Interface::Penalty(_) => None,
+            let Interface::Tied(t) = interface else {
+                continue;
             };
-            if let Some(set) = tied_to.filter(|s| s.starts_with(&prefix)) {
+            if t.fe_segments.starts_with(&prefix) {
                 return c.fail(
                     &KeyPath::default().k("interfaces").i(i).k("fe_segments"),
                     &format!(
-                        "`{set}` lies on the hybrid part `{}`: slaves tied to faces of \
-                         elements that turn into particles are not released, so tied and \
-                         bonded interfaces cannot use a hybrid part",
-                        p.name
+                        "`{}` lies on the hybrid part `{}`: tied slaves carry their mass on \
+                         the structure and are not released when the elements under them \
+                         turn into particles; tie them with a bonded penalty interface \
+                         (`type = \"penalty\"`, `bonded = true`), whose slaves are",
+                        t.fe_segments, p.name
                     ),
                 );
             }
