@@ -14,4 +14,5 @@ pub mod output;
 pub mod partner;
 pub mod pulse;
 pub mod report;
+mod sides;
 pub mod stress;

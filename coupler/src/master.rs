@@ -6,7 +6,7 @@
 //!
 //! With [`MasterOptions::checkpoint`] the loop writes coupled checkpoints, and
 //! given a [`Restart`] it continues from one (see [`crate::checkpoint`]).
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::ops::Range;
 use std::path::Path;
@@ -14,8 +14,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+use hvi_case::LoadedCase;
 use hvi_case::coupling::{Interface, MockPartner};
-use hvi_case::{Aabb, LoadedCase};
 use hvi_protocol::checkpoint::{Cadence, CheckpointOptions};
 use hvi_protocol::{
     InterfaceDescription, Message, MessageKind, Record, Role, Summary, attach_particles,
@@ -30,6 +30,7 @@ use crate::interface::{
 };
 use crate::output::{HistoryRow, Output};
 use crate::partner::{CouplerError, Partner};
+use crate::sides::{ParticleSide, StructureSide};
 
 /// How the master runs.
 #[derive(Clone, Debug)]
@@ -111,136 +112,6 @@ impl Totals {
 
     pub fn momentum(&self) -> Vec3 {
         std::array::from_fn(|k| self.particles.momentum[k] + self.structure.momentum[k])
-    }
-}
-
-/// The particle side of the interface, as arrays over the candidate records.
-struct ParticleSide {
-    ids: Vec<u64>,
-    mass: Vec<f64>,
-    position: Vec<Vec3>,
-    velocity: Vec<Vec3>,
-    force: Vec<Vec3>,
-}
-
-impl ParticleSide {
-    fn new(records: &[Record]) -> Self {
-        let mut s = Self {
-            ids: records.iter().map(|r| r.id).collect(),
-            mass: Vec::new(),
-            position: Vec::new(),
-            velocity: Vec::new(),
-            force: Vec::new(),
-        };
-        s.update(records);
-        s
-    }
-
-    fn update(&mut self, records: &[Record]) {
-        self.mass = records.iter().map(|r| r.mass).collect();
-        self.position = records.iter().map(|r| r.position).collect();
-        self.velocity = records.iter().map(|r| r.velocity).collect();
-        self.force = records.iter().map(|r| r.force).collect();
-    }
-
-    fn inside(&self, b: &Aabb) -> Vec<usize> {
-        (0..self.ids.len())
-            .filter(|&i| {
-                (0..3).all(|k| self.position[i][k] >= b.min[k] && self.position[i][k] <= b.max[k])
-            })
-            .collect()
-    }
-}
-
-/// The structure side: node arrays and the face groups, one per interface.
-struct StructureSide {
-    ids: Vec<u64>,
-    mass: Vec<f64>,
-    position: Vec<Vec3>,
-    velocity: Vec<Vec3>,
-    groups: Vec<Faces>,
-    /// Each group's faces among all of the description's.
-    group_ranges: Vec<Range<usize>>,
-    /// Per face of the description: latent (inside the structure at the start).
-    latent: Vec<bool>,
-    /// Per face: on the surface now (its start state unless the last report flipped it).
-    on_surface: Vec<bool>,
-}
-
-impl StructureSide {
-    fn new(d: &InterfaceDescription, partner: &str) -> Result<Self, CouplerError> {
-        let index: HashMap<u64, usize> = d
-            .records
-            .iter()
-            .enumerate()
-            .map(|(i, r)| (r.id, i))
-            .collect();
-        let mut faces = Vec::with_capacity(d.faces.len());
-        for f in &d.faces {
-            let mut nodes = [0; 4];
-            for (a, id) in f.iter().enumerate() {
-                nodes[a] = *index.get(id).ok_or_else(|| {
-                    CouplerError::Setup(format!(
-                        "{partner}: an interface face names node {id}, which it did not describe"
-                    ))
-                })?;
-            }
-            faces.push(nodes);
-        }
-        let mut groups = Vec::new();
-        let mut group_ranges = Vec::new();
-        let mut start = 0;
-        for &n in &d.face_groups {
-            let end = start + n as usize;
-            groups.push(Faces {
-                nodes: faces[start..end].to_vec(),
-            });
-            group_ranges.push(start..end);
-            start = end;
-        }
-        let mut latent = vec![false; faces.len()];
-        for &f in &d.latent_faces {
-            latent[f as usize] = true;
-        }
-        let mut s = Self {
-            ids: d.records.iter().map(|r| r.id).collect(),
-            mass: Vec::new(),
-            position: Vec::new(),
-            velocity: Vec::new(),
-            groups,
-            group_ranges,
-            on_surface: latent.iter().map(|l| !l).collect(),
-            latent,
-        };
-        s.update(&d.records);
-        Ok(s)
-    }
-
-    /// The surface after a report that names `flipped` (face indices) as not in their
-    /// start state; `false` when an index is out of range.
-    fn flip(&mut self, flipped: &[u64]) -> bool {
-        for (on, latent) in self.on_surface.iter_mut().zip(&self.latent) {
-            *on = !latent;
-        }
-        for &f in flipped {
-            match self.on_surface.get_mut(f as usize) {
-                Some(on) => *on = self.latent[f as usize],
-                None => return false,
-            }
-        }
-        true
-    }
-
-    fn update(&mut self, records: &[Record]) {
-        self.mass = records.iter().map(|r| r.mass).collect();
-        self.position = records.iter().map(|r| r.position).collect();
-        self.velocity = records.iter().map(|r| r.velocity).collect();
-    }
-
-    /// Kinematics after `Advanced` (mass unchanged).
-    fn update_kinematics(&mut self, records: &[Record]) {
-        self.position = records.iter().map(|r| r.position).collect();
-        self.velocity = records.iter().map(|r| r.velocity).collect();
     }
 }
 

@@ -171,37 +171,12 @@ mod tests {
     /// A 2 × 1 × 2 Al plate (1 mm elements, x and z) with penalty contact on its top
     /// face; its part hybrid or not.
     fn plate(hybrid: bool) -> (LoadedCase, FemSolver) {
-        let loaded = crate::testing::case_of(
+        let loaded = crate::testing::plate_case(
             &format!("surface-{hybrid}"),
-            &format!(
-                r#"name = "plate"
-[time]
-end = 1.0e-6
-measure = 1.0e-6
-output_interval = 1.0e-6
-[sph]
-spacing = 1.0e-3
-[[parts]]
-name = "debris"
-material = "Al6061-T6"
-shape = {{ box = {{ min = [0.0, 0.0, 0.01], max = [0.001, 0.001, 0.011] }} }}
-[metrics]
-kind = "taylor_bar"
-part = "plate"
-axis = "z"
-[fem.erosion]
-plastic_strain = 0.1
-[[fem.parts]]
-name = "plate"
-material = "Al6061-T6"
-hybrid = {hybrid}
-mesh = {{ type = "box", min = [0.0, 0.0, 0.0], max = [0.002, 0.001, 0.002], elements = [2, 1, 2] }}
-[[interfaces]]
-type = "penalty"
-sph_parts = ["debris"]
-fe_segments = "plate.zmax"
-"#
-            ),
+            hybrid,
+            [0.002, 0.001, 0.002],
+            [2, 1, 2],
+            "[[interfaces]]\ntype = \"penalty\"\nsph_parts = [\"debris\"]\nfe_segments = \"plate.zmax\"\n",
         );
         let solver = FemSolver::new(&loaded, 1).expect("solver");
         (loaded, solver)

@@ -12,3 +12,43 @@ pub fn case_of(name: &str, body: &str) -> LoadedCase {
     std::fs::write(&path, case).expect("case file");
     hvi_case::load(&path, None, &[]).expect("case")
 }
+
+/// An Al 6061-T6 box plate from the origin to `max` (m) of `elements`, hybrid or not,
+/// with erosion at 10 % plastic strain and a 1 mm SPH part well above it to take its
+/// particles; `interfaces` (TOML) is appended.
+pub fn plate_case(
+    name: &str,
+    hybrid: bool,
+    max: [f64; 3],
+    elements: [u32; 3],
+    interfaces: &str,
+) -> LoadedCase {
+    case_of(
+        name,
+        &format!(
+            r#"name = "{name}"
+[time]
+end = 1.0e-6
+measure = 1.0e-6
+output_interval = 1.0e-6
+[sph]
+spacing = 1.0e-3
+[[parts]]
+name = "debris"
+material = "Al6061-T6"
+shape = {{ box = {{ min = [0.0, 0.0, 0.01], max = [0.001, 0.001, 0.011] }} }}
+[metrics]
+kind = "taylor_bar"
+part = "plate"
+axis = "z"
+[fem.erosion]
+plastic_strain = 0.1
+[[fem.parts]]
+name = "plate"
+material = "Al6061-T6"
+hybrid = {hybrid}
+mesh = {{ type = "box", min = [0.0, 0.0, 0.0], max = {max:?}, elements = {elements:?} }}
+{interfaces}"#
+        ),
+    )
+}

@@ -87,32 +87,9 @@ fn skipping_elements_at_rest_is_exact() {
 /// Two Al elements side by side in x, the part hybrid; the SPH part only gives the
 /// particles a home.
 fn hybrid_pair() -> FemSolver {
-    solver_of(
-        "hybrid-pair",
-        r#"name = "pair"
-[time]
-end = 1.0e-6
-measure = 1.0e-6
-output_interval = 1.0e-6
-[sph]
-spacing = 1.0e-3
-[[parts]]
-name = "debris"
-material = "Al6061-T6"
-shape = { box = { min = [0.0, 0.0, 0.01], max = [0.001, 0.001, 0.011] } }
-[metrics]
-kind = "taylor_bar"
-part = "plate"
-axis = "z"
-[fem.erosion]
-plastic_strain = 0.1
-[[fem.parts]]
-name = "plate"
-material = "Al6061-T6"
-hybrid = true
-mesh = { type = "box", min = [0.0, 0.0, 0.0], max = [0.002, 0.001, 0.001], elements = [2, 1, 1] }
-"#,
-    )
+    let case =
+        crate::testing::plate_case("hybrid-pair", true, [0.002, 0.001, 0.001], [2, 1, 1], "");
+    FemSolver::new(&case, 1).expect("solver")
 }
 
 #[test]
