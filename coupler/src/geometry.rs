@@ -1,7 +1,5 @@
 //! Bilinear quadrilateral faces: shape functions, closest-point projection, normals,
 //! and a bucket grid to find the faces near a point.
-use std::collections::HashMap;
-
 pub type Vec3 = [f64; 3];
 
 pub fn sub(a: Vec3, b: Vec3) -> Vec3 {
@@ -113,58 +111,119 @@ pub fn area(x: &[Vec3; 4]) -> f64 {
         .sum()
 }
 
-/// Faces bucketed by the cells their bounding boxes (grown by a margin) touch.
+/// Faces bucketed by the cells their bounding boxes (grown by a margin) touch, on a
+/// dense grid over the faces' grown bounding box (each cell's faces contiguous, in
+/// ascending order): a query is one index computation, a point outside the box is
+/// rejected at once, and building it is two passes over the faces.
 #[derive(Debug, Default)]
 pub struct FaceGrid {
     cell: f64,
-    buckets: HashMap<[i64; 3], Vec<u32>>,
+    origin: Vec3,
+    dims: [usize; 3],
+    /// Start of each cell's faces in `faces`; one more entry than cells.
+    starts: Vec<u32>,
+    faces: Vec<u32>,
 }
+
+/// Cells the grid may hold per face (and at least `MIN_CELLS`): faces spread far apart
+/// get coarser cells, which still return every face within the margin, rather than an
+/// array that grows with the spread.
+const CELLS_PER_FACE: usize = 8;
+const MIN_CELLS: usize = 1 << 16;
 
 impl FaceGrid {
     /// Buckets `faces` (corner positions) in cells of at least `margin` so that a
-    /// query returns every face within `margin` of the point.
+    /// query returns every face within `margin` of the point. Faces with a non-finite
+    /// corner are left out: no finite point is near them.
     pub fn new(faces: &[[Vec3; 4]], margin: f64) -> Self {
-        let size = faces
-            .iter()
-            .map(|f| {
-                (0..3)
-                    .map(|k| {
-                        let (lo, hi) = f
-                            .iter()
-                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), c| {
-                                (l.min(c[k]), h.max(c[k]))
-                            });
-                        hi - lo
-                    })
-                    .fold(0.0, f64::max)
-            })
-            .fold(0.0, f64::max);
-        let cell = size.max(margin).max(f64::MIN_POSITIVE);
-        let mut buckets: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
-        for (i, f) in faces.iter().enumerate() {
-            let mut lo = [i64::MAX; 3];
-            let mut hi = [i64::MIN; 3];
-            for c in f {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(((c[k] - margin) / cell).floor() as i64);
-                    hi[k] = hi[k].max(((c[k] + margin) / cell).floor() as i64);
-                }
-            }
-            for a in lo[0]..=hi[0] {
-                for b in lo[1]..=hi[1] {
-                    for c in lo[2]..=hi[2] {
-                        buckets.entry([a, b, c]).or_default().push(i as u32);
-                    }
-                }
+        let finite = |f: &[Vec3; 4]| f.iter().flatten().all(|c| c.is_finite());
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        let mut size = 0.0_f64;
+        for f in faces.iter().filter(|f| finite(f)) {
+            for k in 0..3 {
+                let (l, h) = f
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), c| {
+                        (l.min(c[k]), h.max(c[k]))
+                    });
+                size = size.max(h - l);
+                lo[k] = lo[k].min(l - margin);
+                hi[k] = hi[k].max(h + margin);
             }
         }
-        Self { cell, buckets }
+        if lo[0] > hi[0] {
+            return Self::default();
+        }
+        let limit = (CELLS_PER_FACE * faces.len()).max(MIN_CELLS);
+        let mut cell = size.max(margin).max(f64::MIN_POSITIVE);
+        let dims = loop {
+            let dims = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / cell).floor() as usize + 1);
+            let cells = dims.iter().try_fold(1_usize, |a, &n| a.checked_mul(n));
+            if cells.is_some_and(|n| n <= limit) {
+                break dims;
+            }
+            cell *= 2.0;
+        };
+        let index =
+            |x: f64, k: usize| (((x - lo[k]) / cell).floor().max(0.0) as usize).min(dims[k] - 1);
+        let range = |f: &[Vec3; 4]| {
+            let mut first = [usize::MAX; 3];
+            let mut last = [0; 3];
+            for c in f {
+                for k in 0..3 {
+                    first[k] = first[k].min(index(c[k] - margin, k));
+                    last[k] = last[k].max(index(c[k] + margin, k));
+                }
+            }
+            (first, last)
+        };
+        let cells_of = |(first, last): ([usize; 3], [usize; 3])| {
+            (first[0]..=last[0]).flat_map(move |a| {
+                (first[1]..=last[1]).flat_map(move |b| {
+                    (first[2]..=last[2]).map(move |c| (a * dims[1] + b) * dims[2] + c)
+                })
+            })
+        };
+        let mut starts = vec![0_u32; dims[0] * dims[1] * dims[2] + 1];
+        for f in faces.iter().filter(|f| finite(f)) {
+            for c in cells_of(range(f)) {
+                starts[c + 1] += 1;
+            }
+        }
+        for c in 1..starts.len() {
+            starts[c] += starts[c - 1];
+        }
+        let mut fill = starts.clone();
+        let mut bucketed = vec![0_u32; starts.last().copied().unwrap_or(0) as usize];
+        for (i, f) in faces.iter().enumerate().filter(|(_, f)| finite(f)) {
+            for c in cells_of(range(f)) {
+                bucketed[fill[c] as usize] = i as u32;
+                fill[c] += 1;
+            }
+        }
+        Self {
+            cell,
+            origin: lo,
+            dims,
+            starts,
+            faces: bucketed,
+        }
     }
 
     /// Faces whose grown bounding box may contain `p`, ascending.
     pub fn near(&self, p: Vec3) -> &[u32] {
-        let key = p.map(|c| (c / self.cell).floor() as i64);
-        self.buckets.get(&key).map_or(&[], Vec::as_slice)
+        let mut at = [0_usize; 3];
+        for k in 0..3 {
+            let i = ((p[k] - self.origin[k]) / self.cell).floor();
+            // NaN fails both comparisons, so a non-finite point is near nothing.
+            if !(i >= 0.0 && i < self.dims[k] as f64) {
+                return &[];
+            }
+            at[k] = i as usize;
+        }
+        let c = (at[0] * self.dims[1] + at[1]) * self.dims[2] + at[2];
+        &self.faces[self.starts[c] as usize..self.starts[c + 1] as usize]
     }
 }
 
@@ -208,5 +267,50 @@ mod tests {
         let grid = FaceGrid::new(&[SQUARE], 0.1);
         assert_eq!(grid.near([1.0, 1.0, 0.05]), &[0]);
         assert!(grid.near([10.0, 1.0, 0.0]).is_empty());
+        assert!(grid.near([f64::NAN, 1.0, 0.0]).is_empty());
+        assert!(FaceGrid::new(&[], 0.1).near([0.0; 3]).is_empty());
+    }
+
+    /// A face's corners: a unit square at `at` tilted by `tilt` along z.
+    fn face(at: Vec3, size: f64, tilt: f64) -> [Vec3; 4] {
+        [
+            at,
+            [at[0] + size, at[1], at[2] + tilt],
+            [at[0] + size, at[1] + size, at[2] + tilt],
+            [at[0], at[1] + size, at[2]],
+        ]
+    }
+
+    proptest::proptest! {
+        /// The grid returns, ascending, every face whose bounding box grown by the
+        /// margin holds the point, however far apart the faces lie (coarser cells).
+        #[test]
+        fn a_query_returns_every_face_within_the_margin(
+            places in proptest::collection::vec(
+                ([-1e3_f64..1e3, -1e3_f64..1e3, -1e3_f64..1e3], 0.01_f64..2.0, -1.0_f64..1.0),
+                1..60,
+            ),
+            margin in 0.001_f64..0.5,
+            probes in proptest::collection::vec((0_usize..60, [-1.0_f64..3.0, -1.0_f64..3.0, -1.5_f64..1.5]), 1..40),
+        ) {
+            let faces: Vec<[Vec3; 4]> = places.iter().map(|&(at, s, t)| face(at, s, t)).collect();
+            let grid = FaceGrid::new(&faces, margin);
+            for (i, offset) in probes {
+                let f = &faces[i % faces.len()];
+                let p = [0, 1, 2].map(|k| f[0][k] + offset[k]);
+                let near = grid.near(p);
+                proptest::prop_assert!(near.windows(2).all(|w| w[0] < w[1]));
+                for (j, g) in faces.iter().enumerate() {
+                    let inside = (0..3).all(|k| {
+                        let lo = g.iter().map(|c| c[k]).fold(f64::INFINITY, f64::min) - margin;
+                        let hi = g.iter().map(|c| c[k]).fold(f64::NEG_INFINITY, f64::max) + margin;
+                        (lo..=hi).contains(&p[k])
+                    });
+                    if inside {
+                        proptest::prop_assert!(near.contains(&(j as u32)), "face {j} missing at {p:?}");
+                    }
+                }
+            }
+        }
     }
 }
