@@ -97,10 +97,12 @@ impl Default for RunPlotOptions {
 ///   von Mises stress (or the mean of the nodes' when only nodes carry it) on the
 ///   projected elements, nearest the viewer on top; the viewer stands where the plot's
 ///   axes put it in a right-handed frame (x right and y up: on the +z side; z right and
-///   x up: +y; z right and y up: −x). A mesh of several parts (the frames' `part` cell
-///   array) gives one fringe per part, `von_mises_NAME_TT.png`, each on its own colour
-///   scale: parts seen along the same axis (a Whipple bumper and rear wall) would
-///   otherwise cover each other.
+///   x up: +y; z right and y up: −x). A mesh of several bodies gives one fringe per
+///   body, `von_mises_NAME_TT.png`, each on its own colour scale: bodies seen along the
+///   same axis (a Whipple bumper and rear wall) would otherwise cover each other. A body
+///   is the parts (the frames' `part` cell array) that share nodes, named by its parts
+///   joined with `+` (a Whipple plate's hybrid ring and the FE beyond it:
+///   `von_mises_wall-ring+wall-fe_TT.png`).
 ///
 /// A file the folder lacks gives no plot; a file that is there but unreadable is an
 /// error naming it.
@@ -642,14 +644,58 @@ fn hull(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     h
 }
 
+/// The parts of a frame (its `part` cell values, ascending) grouped into bodies: two
+/// parts are one body when an element of each shares a node. Bodies come ordered by
+/// their first part.
+fn bodies(f: &Frame, parts: &[f64]) -> Vec<Vec<f64>> {
+    let Some(part) = f.cell_array("part").filter(|v| v.components == 1) else {
+        return vec![parts.to_vec()];
+    };
+    let slot = |p: f64| parts.iter().position(|&q| q == p);
+    let mut root: Vec<usize> = (0..parts.len()).collect();
+    fn find(root: &mut [usize], mut i: usize) -> usize {
+        while root[i] != i {
+            root[i] = root[root[i]];
+            i = root[i];
+        }
+        i
+    }
+    let mut owner: Vec<Option<usize>> = vec![None; f.points.len()];
+    for (e, nodes) in f.cells().enumerate() {
+        let Some(mine) = slot(part.values[e]) else {
+            continue;
+        };
+        for &n in nodes {
+            match owner[n] {
+                None => owner[n] = Some(mine),
+                Some(other) => {
+                    let (a, b) = (find(&mut root, mine), find(&mut root, other));
+                    root[a.max(b)] = a.min(b);
+                }
+            }
+        }
+    }
+    let mut groups: Vec<Vec<f64>> = Vec::new();
+    let mut group_of_root = vec![usize::MAX; parts.len()];
+    for (i, &p) in parts.iter().enumerate() {
+        let r = find(&mut root, i);
+        if group_of_root[r] == usize::MAX {
+            group_of_root[r] = groups.len();
+            groups.push(Vec::new());
+        }
+        groups[group_of_root[r]].push(p);
+    }
+    groups
+}
+
 /// The fringe of one FE frame seen along `view`, of the elements whose `part` cell value
-/// is `part` (all elements for `None`): polygons and von Mises stress (MPa).
-fn fe_shapes(f: &Frame, view: usize, part: Option<f64>) -> (Shapes, Vec<f64>) {
+/// is one of `parts` (all elements for `None`): polygons and von Mises stress (MPa).
+fn fe_shapes(f: &Frame, view: usize, parts: Option<&[f64]>) -> (Shapes, Vec<f64>) {
     let (a, b, side) = plane(view);
     let nodal = f.point_array("von_mises").filter(|v| v.components == 1);
     let element = f.cell_array("von_mises").filter(|v| v.components == 1);
     let eroded = f.cell_array("eroded");
-    let parts = f.cell_array("part").filter(|v| v.components == 1);
+    let part = f.cell_array("part").filter(|v| v.components == 1);
     if f.offsets.is_empty() {
         let points = f.points.iter().map(|p| [p[a] * 1e3, p[b] * 1e3]).collect();
         let values = (0..f.points.len())
@@ -659,7 +705,7 @@ fn fe_shapes(f: &Frame, view: usize, part: Option<f64>) -> (Shapes, Vec<f64>) {
     }
     let mut cells: Vec<(f64, Vec<[f64; 2]>, f64)> = Vec::new();
     for (e, nodes) in f.cells().enumerate() {
-        let other_part = part.is_some_and(|p| parts.is_some_and(|v| v.values[e] != p));
+        let other_part = parts.is_some_and(|ps| part.is_some_and(|v| !ps.contains(&v.values[e])));
         if eroded.is_some_and(|er| er.values[e] != 0.0) || nodes.is_empty() || other_part {
             continue;
         }
@@ -724,18 +770,22 @@ fn fe_plots(
         .unwrap_or_default();
     parts.sort_by(f64::total_cmp);
     parts.dedup();
-    let selections: Vec<(Option<f64>, String)> = if parts.len() < 2 {
+    let name = |p: f64| {
+        usize::try_from(p as i64)
+            .ok()
+            .and_then(|i| options.fe_part_names.get(i))
+            .cloned()
+            .unwrap_or_else(|| format!("part {p}"))
+    };
+    let bodies = bodies(first, &parts);
+    let selections: Vec<(Option<Vec<f64>>, String)> = if bodies.len() < 2 {
         vec![(None, String::new())]
     } else {
-        parts
+        bodies
             .into_iter()
-            .map(|p| {
-                let name = usize::try_from(p as i64)
-                    .ok()
-                    .and_then(|i| options.fe_part_names.get(i))
-                    .cloned()
-                    .unwrap_or_else(|| format!("part {p}"));
-                (Some(p), name)
+            .map(|b| {
+                let names: Vec<String> = b.iter().map(|&p| name(p)).collect();
+                (Some(b), names.join("+"))
             })
             .collect()
     };
@@ -744,21 +794,24 @@ fn fe_plots(
     for (part, name) in selections {
         let shapes: Vec<_> = frames
             .iter()
-            .map(|(_, f)| fe_shapes(f, view, part))
+            .map(|(_, f)| fe_shapes(f, view, part.as_deref()))
             .collect();
         let top = crate::canvas::span(shapes.iter().flat_map(|s| s.1.iter().copied()), false).1;
         let (file, of) = if part.is_some() {
             let safe: String = name
                 .chars()
                 .map(|c| {
-                    if c.is_ascii_alphanumeric() || c == '-' {
+                    if c.is_ascii_alphanumeric() || c == '-' || c == '+' {
                         c
                     } else {
                         '_'
                     }
                 })
                 .collect();
-            (format!("von_mises_{safe}_"), format!(" of {name}"))
+            (
+                format!("von_mises_{safe}_"),
+                format!(" of {}", name.replace('+', " + ")),
+            )
         } else {
             ("von_mises_".to_owned(), String::new())
         };

@@ -49,11 +49,18 @@ fn vtp(time: f64, particles: &[Particle]) -> String {
 /// A 2 × 2 × 1 hexahedron plate (1 mm elements, z from 2 to 3 mm) in the layout of
 /// fem-solver's `vtu`; element `eroded` is marked eroded.
 fn vtu(von_mises: [f64; 4], eroded: usize) -> String {
+    vtu_with(von_mises, eroded, false)
+}
+
+/// `vtu`, or with `split` its last two cells on a copy of the nodes (two bodies).
+fn vtu_with(von_mises: [f64; 4], eroded: usize, split: bool) -> String {
     let node = |i: usize, j: usize, k: usize| i + 3 * j + 9 * k;
-    let mut s = String::from(
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"18\" NumberOfCells=\"4\">\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+    let copies = if split { 2 } else { 1 };
+    let mut s = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"4\">\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+        18 * copies
     );
-    for k in 0..2 {
+    for k in (0..2).cycle().take(2 * copies) {
         for j in 0..3 {
             for i in 0..3 {
                 let _ = writeln!(
@@ -69,10 +76,11 @@ fn vtu(von_mises: [f64; 4], eroded: usize) -> String {
     s.push_str("</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
     for j in 0..2 {
         for i in 0..2 {
+            let copy = if split && j == 1 { 18 } else { 0 };
             let c: Vec<String> = [(0, 0), (1, 0), (1, 1), (0, 1)]
                 .iter()
                 .flat_map(|&(di, dj)| [node(i + di, j + dj, 0), node(i + di, j + dj, 1)])
-                .map(|n| n.to_string())
+                .map(|n| (n + copy).to_string())
                 .collect();
             // VTK order: the four bottom corners, then the four top ones.
             let _ = writeln!(
@@ -83,7 +91,7 @@ fn vtu(von_mises: [f64; 4], eroded: usize) -> String {
         }
     }
     s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n8\n16\n24\n32\n</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n12\n12\n12\n12\n</DataArray>\n</Cells>\n<PointData Vectors=\"velocity\">\n<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n");
-    for _ in 0..18 {
+    for _ in 0..18 * copies {
         s.push_str("0e0 0e0 1e0\n");
     }
     s.push_str("</DataArray>\n</PointData>\n<CellData Scalars=\"von_mises\">\n<DataArray type=\"Float64\" Name=\"von_mises\" format=\"ascii\">\n");
@@ -331,39 +339,105 @@ fn projected_hexahedra_are_their_outlines() {
     assert!(p.iter().all(|q| q.len() == 4));
 }
 
-/// `vtu` with the cells in parts 0, 0, 1, 1.
-fn two_part_vtu(von_mises: [f64; 4]) -> String {
-    vtu(von_mises, 9).replace(
+/// `vtu` with the cells in parts 0, 0, 1, 1; with `split` each part on its own nodes.
+fn two_part_vtu(von_mises: [f64; 4], split: bool) -> String {
+    vtu_with(von_mises, 9, split).replace(
         "Name=\"part\" format=\"ascii\">\n0\n0\n0\n0\n",
         "Name=\"part\" format=\"ascii\">\n0\n0\n1\n1\n",
     )
 }
 
+/// Two hexahedra of parts 0 and 1, side by side along x, either sharing their face at
+/// x = 1 mm or each with its own nodes.
+fn two_hexahedra(shared: bool) -> Frame {
+    let mut points = Vec::new();
+    for (x0, x1) in [(0.0, 1e-3), (1e-3, 2e-3)] {
+        for z in [0.0, 1e-3] {
+            for (x, y) in [(x0, 0.0), (x1, 0.0), (x1, 1e-3), (x0, 1e-3)] {
+                points.push([x, y, z]);
+            }
+        }
+    }
+    // Nodes of the second hexahedron on x = 1 mm (its corners 0, 3, 4, 7) are the
+    // first one's corners 1, 2, 5, 6 when shared.
+    let second: Vec<usize> = (8..16)
+        .map(|n| match (shared, n - 8) {
+            (true, 0) => 1,
+            (true, 3) => 2,
+            (true, 4) => 5,
+            (true, 7) => 6,
+            _ => n,
+        })
+        .collect();
+    Frame {
+        path: PathBuf::from("two.vtu"),
+        time: None,
+        points,
+        point_data: Vec::new(),
+        cell_data: vec![
+            crate::vtk::DataArray {
+                name: "von_mises".into(),
+                components: 1,
+                values: vec![1e6, 2e6],
+            },
+            crate::vtk::DataArray {
+                name: "part".into(),
+                components: 1,
+                values: vec![0.0, 1.0],
+            },
+        ],
+        connectivity: (0..8).chain(second).collect(),
+        offsets: vec![8, 16],
+    }
+}
+
 #[test]
-fn each_fe_part_gets_its_own_fringe() {
-    let f = read_frame_text(&two_part_vtu([1e8, 2e8, 3e8, 4e8]));
-    assert_eq!(fe_shapes(&f, 2, Some(1.0)).1, [300.0, 400.0]);
-    assert_eq!(fe_shapes(&f, 2, Some(0.0)).1, [100.0, 200.0]);
+fn parts_that_share_nodes_are_one_body() {
+    assert_eq!(bodies(&two_hexahedra(true), &[0.0, 1.0]), [vec![0.0, 1.0]]);
+    assert_eq!(
+        bodies(&two_hexahedra(false), &[0.0, 1.0]),
+        [vec![0.0], vec![1.0]]
+    );
+    let f = two_hexahedra(false);
+    assert_eq!(fe_shapes(&f, 2, Some(&[1.0])).1, [2.0]);
+    assert_eq!(fe_shapes(&f, 2, Some(&[0.0, 1.0])).1.len(), 2);
+}
+
+#[test]
+fn each_fe_body_gets_its_own_fringe() {
+    let f = read_frame_text(&two_part_vtu([1e8, 2e8, 3e8, 4e8], true));
+    assert_eq!(fe_shapes(&f, 2, Some(&[1.0])).1, [300.0, 400.0]);
+    assert_eq!(fe_shapes(&f, 2, Some(&[0.0])).1, [100.0, 200.0]);
     assert_eq!(fe_shapes(&f, 2, None).1.len(), 4);
 
-    let dir = coupled_run("run-fe-parts");
-    write(&dir.join("fem/fem_0000.vtu"), &two_part_vtu([0.0; 4]));
-    write(
-        &dir.join("fem/fem_0001.vtu"),
-        &two_part_vtu([1e8, 2e8, 3e8, 4e8]),
-    );
-    let options = RunPlotOptions {
-        fe_part_names: vec!["bumper-fe".into()],
-        ..Default::default()
+    let fringes = |split: bool| {
+        let dir = coupled_run(if split {
+            "run-fe-bodies"
+        } else {
+            "run-fe-parts"
+        });
+        write(
+            &dir.join("fem/fem_0000.vtu"),
+            &two_part_vtu([0.0; 4], split),
+        );
+        write(
+            &dir.join("fem/fem_0001.vtu"),
+            &two_part_vtu([1e8, 2e8, 3e8, 4e8], split),
+        );
+        let options = RunPlotOptions {
+            fe_part_names: vec!["bumper-fe".into()],
+            ..Default::default()
+        };
+        let written = plots_for_run(&dir, &options).unwrap();
+        let _ = std::fs::remove_dir_all(dir);
+        written
+            .iter()
+            .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+            .filter(|n| n.starts_with("von_mises"))
+            .collect::<Vec<String>>()
     };
-    let written = plots_for_run(&dir, &options).unwrap();
-    let fringes: Vec<String> = written
-        .iter()
-        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
-        .filter(|n| n.starts_with("von_mises"))
-        .collect();
     assert_eq!(
-        fringes,
+        fringes(true),
         [
             "von_mises_bumper-fe_0.png",
             "von_mises_bumper-fe_2.png",
@@ -371,7 +445,8 @@ fn each_fe_part_gets_its_own_fringe() {
             "von_mises_part_1_2.png"
         ]
     );
-    let _ = std::fs::remove_dir_all(dir);
+    // Sharing nodes, the two parts are one body: one fringe of the whole mesh.
+    assert_eq!(fringes(false), ["von_mises_0.png", "von_mises_2.png"]);
 }
 
 #[test]
