@@ -210,9 +210,36 @@ fn check(
     if let Some(m) = &c.mock {
         println!("  mock partner: {m:?}");
     }
-    if c.fem.is_some() {
+    if let Some(model) = &c.fem {
         let fem =
             fem_solver::FemSolver::new(&loaded, 1).map_err(|e| CliError::Usage(e.to_string()))?;
+        let mut per_part = vec![0_usize; model.parts.len()];
+        for &p in fem.element_parts() {
+            if let Some(n) = per_part.get_mut(p as usize) {
+                *n += 1;
+            }
+        }
+        for (i, (part, elements)) in model.parts.iter().zip(&per_part).enumerate() {
+            let hybrid = match model.hybrid_target(&c.parts, i) {
+                Some(target) => format!(
+                    ", hybrid: failed elements become particles of `{}`",
+                    c.parts[target].name
+                ),
+                None => String::new(),
+            };
+            println!(
+                "  FE part {:<14} {:<20} {:>8} elements{hybrid}",
+                part.name, part.material, elements
+            );
+        }
+        if let Some(e) = &model.erosion {
+            println!(
+                "  FE erosion: effective plastic strain {}, on spall {}",
+                e.plastic_strain
+                    .map_or_else(|| "never".to_owned(), |s| s.to_string()),
+                if e.on_spall { "yes" } else { "no" }
+            );
+        }
         let dt = fem.stable_dt();
         println!(
             "  FE: {} elements, {} nodes; stable dt {:.3e} s (smallest element), about {} steps",

@@ -1,7 +1,8 @@
 //! The hybrid zone (DESIGN.md, Coupling) end to end: `cases/hybrid-plate.toml`, a
 //! sphere on a free plate whose eroding elements become SPH particles, run by the
 //! `coupler` binary over threads and over shared memory, and `cases/hybrid-joint.toml`,
-//! the same sphere on the joint where an SPH plate is bonded to a hybrid FE plate.
+//! the same sphere on the joint where an SPH plate is bonded to a hybrid FE plate, and
+//! the Whipple bumper's hybrid ring where the hole opens into it.
 use std::path::Path;
 
 use hvi_e2e::{coupler, metrics, scratch};
@@ -130,5 +131,62 @@ fn a_bonded_tie_releases_the_slaves_of_converted_elements_and_keeps_the_balances
     mass_and_momentum_hold_across_conversions(&out);
     let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
     assert!(energy.abs() <= 0.02, "energy balance {energy}");
+    let _ = std::fs::remove_dir_all(out);
+}
+
+/// The shipped Whipple case with its bumper's SPH zone cut to 4 × 4 mm of the quarter,
+/// so that the hole (about 5 mm in radius at 7.1 km/s) opens into the hybrid ring: ring
+/// elements turn into bumper particles, the bonded tie lets go of the slaves on their
+/// faces, and the model keeps its mass. Measured at 1.5 µs: 90 conversions, 37 bonds
+/// released, energy balance 0.42 % (docs/bench/whipple-hybrid-ring.md).
+#[test]
+fn the_whipple_bumper_ring_turns_into_particles_where_the_hole_reaches_it() {
+    let out = scratch("whipple-ring");
+    let o = coupler(&[
+        "run",
+        "cases/whipple-7.1.toml",
+        "--resolution",
+        "coarse",
+        "--threads",
+        "2",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap_or_default(),
+        "--set",
+        "time.end=1.5e-6",
+        "--set",
+        "time.measure=1.5e-6",
+        "--set",
+        "parts[1].shape.box.max=[4.0e-3,4.0e-3,0.8e-3]",
+        "--set",
+        "fem.parts[0].mesh.opening.max=[4.0e-3,4.0e-3]",
+        "--set",
+        "interfaces[0].slaves.min=[3.76e-3,-1.0,-1.0e-3]",
+        "--set",
+        "interfaces[0].slaves.max=[4.0e-3,4.0e-3,2.0e-3]",
+        "--set",
+        "interfaces[1].slaves.min=[-1.0,3.76e-3,-1.0e-3]",
+        "--set",
+        "interfaces[1].slaves.max=[3.76e-3,4.0e-3,2.0e-3]",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = metrics(&out);
+    let converted = m["interface"]["converted_particles"].as_u64().unwrap_or(0);
+    let released = m["interface"]["released_bonds"].as_u64().unwrap_or(0);
+    assert!(
+        converted >= 10,
+        "only {converted} ring elements converted: {m}"
+    );
+    assert!(released > 0, "no bonded slave released: {m}");
+    let rows = history(&out);
+    let m0 = rows[0]["mass_kg"];
+    for r in &rows {
+        let dm = (r["mass_kg"] - m0).abs() / m0;
+        assert!(dm <= 1e-12, "t = {:e} s: mass off by {dm:e}", r["t_s"]);
+    }
+    let last = rows.last().map_or(f64::NAN, |r| r["active_elements"]);
+    assert_eq!(last, rows[0]["active_elements"] - converted as f64);
+    let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
+    assert!(energy.abs() <= 0.01, "energy balance {energy}");
     let _ = std::fs::remove_dir_all(out);
 }
