@@ -2,11 +2,13 @@
 //! hybrid zone turns elements into particles (DESIGN.md, Coupling).
 //!
 //! Each interface gets the faces of its segment set. A penalty contact interface
-//! (not bonded) whose set lies on elements of a hybrid part also gets that part's
-//! *latent* faces: every face between two elements of which at least one is of such a
-//! part, once with each element's outward orientation. A latent face starts inside the
+//! (not bonded) whose set lies on elements of a part that can lose elements (a hybrid
+//! part, or any part of a model with `fem.erosion`) also gets that part's *latent*
+//! faces: every face between two elements of which at least one is of such a part,
+//! once with each element's outward orientation. A latent face starts inside the
 //! structure and takes no contact; it is uncovered, and takes contact, when the element
-//! across it has gone (eroded or turned into particles) while its own element stands.
+//! across it has gone (eroded or turned into particles) while its own element stands:
+//! for plain erosion, what LS-DYNA's eroding contact does.
 //! A face of the set goes away when every element it belongs to has gone. So the
 //! contact surface follows the crater wall that conversions open, and the particles
 //! they make meet the elements round the crater instead of passing into them.
@@ -52,9 +54,15 @@ fn key(face: [u32; 4]) -> [u32; 4] {
 
 impl InterfaceSurface {
     /// The faces of the segment sets `sets` (in order; each already checked to exist),
-    /// with the latent faces of the hybrid parts under the penalty contact interfaces
-    /// among the first `loaded.case.interfaces.len()` of them.
+    /// with the latent faces of the parts that can lose elements under the penalty
+    /// contact interfaces among the first `loaded.case.interfaces.len()` of them.
     pub fn new(loaded: &LoadedCase, solver: &FemSolver, sets: &[String]) -> Self {
+        let erodes = loaded
+            .case
+            .fem
+            .as_ref()
+            .and_then(|f| f.erosion.as_ref())
+            .is_some_and(|e| e.plastic_strain.is_some() || e.on_spall);
         let conn = solver.element_nodes();
         let parts = solver.element_parts();
         let mut by_key: HashMap<[u32; 4], Vec<(u32, usize)>> =
@@ -71,7 +79,7 @@ impl InterfaceSurface {
         for (i, name) in sets.iter().enumerate() {
             let set = solver.segment_set(name).unwrap_or_default();
             let start = surface.faces.len();
-            let mut hybrid_parts = BTreeSet::new();
+            let mut opening_parts = BTreeSet::new();
             for &face in set {
                 let found = by_key
                     .get(&key(face))
@@ -81,8 +89,8 @@ impl InterfaceSurface {
                 for (slot, &(e, _)) in elements.iter_mut().zip(found) {
                     *slot = Some(e);
                     let part = parts[e as usize] as usize;
-                    if solver.part_is_hybrid(part) {
-                        hybrid_parts.insert(part);
+                    if erodes || solver.part_is_hybrid(part) {
+                        opening_parts.insert(part);
                     }
                 }
                 surface.faces.push(face);
@@ -92,24 +100,24 @@ impl InterfaceSurface {
                 loaded.case.interfaces.get(i),
                 Some(Interface::Penalty(p)) if !p.bonded
             );
-            if contact && !hybrid_parts.is_empty() {
-                surface.add_latent(conn, parts, &by_key, &hybrid_parts);
+            if contact && !opening_parts.is_empty() {
+                surface.add_latent(conn, parts, &by_key, &opening_parts);
             }
             surface.groups.push((surface.faces.len() - start) as u64);
         }
         surface
     }
 
-    /// Appends the latent faces of the elements of `hybrid_parts` and their neighbours,
-    /// in element order, then face order.
+    /// Appends the latent faces of the elements of `opening_parts` and their
+    /// neighbours, in element order, then face order.
     fn add_latent(
         &mut self,
         conn: &[[u32; 8]],
         parts: &[u32],
         by_key: &HashMap<[u32; 4], Vec<(u32, usize)>>,
-        hybrid_parts: &BTreeSet<usize>,
+        opening_parts: &BTreeSet<usize>,
     ) {
-        let hybrid = |e: u32| hybrid_parts.contains(&(parts[e as usize] as usize));
+        let opens = |e: u32| opening_parts.contains(&(parts[e as usize] as usize));
         for (e, c) in conn.iter().enumerate() {
             let own = e as u32;
             for f in hex8::FACES {
@@ -118,7 +126,7 @@ impl InterfaceSurface {
                     continue;
                 };
                 let across = if a.0 == own { b.0 } else { a.0 };
-                if hybrid(own) || hybrid(across) {
+                if opens(own) || opens(across) {
                     self.faces.push(face);
                     self.sides.push(Sides::Latent { own, across });
                 }
@@ -169,15 +177,18 @@ mod tests {
     use super::*;
 
     /// A 2 × 1 × 2 Al plate (1 mm elements, x and z) with penalty contact on its top
-    /// face; its part hybrid or not.
-    fn plate(hybrid: bool) -> (LoadedCase, FemSolver) {
-        let loaded = crate::testing::plate_case(
-            &format!("surface-{hybrid}"),
+    /// face; its part hybrid or not, the model with erosion or without.
+    fn plate(hybrid: bool, erosion: bool) -> (LoadedCase, FemSolver) {
+        let mut loaded = crate::testing::plate_case(
+            &format!("surface-{hybrid}-{erosion}"),
             hybrid,
             [0.002, 0.001, 0.002],
             [2, 1, 2],
             "[[interfaces]]\ntype = \"penalty\"\nsph_parts = [\"debris\"]\nfe_segments = \"plate.zmax\"\n",
         );
+        if !erosion && let Some(fem) = loaded.case.fem.as_mut() {
+            fem.erosion = None;
+        }
         let solver = FemSolver::new(&loaded, 1).expect("solver");
         (loaded, solver)
     }
@@ -199,8 +210,15 @@ mod tests {
 
     #[test]
     fn a_conversion_uncovers_the_faces_of_the_elements_round_it() {
-        let (loaded, solver) = plate(true);
+        let (loaded, solver) = plate(true, true);
         let surface = InterfaceSurface::new(&loaded, &solver, &["plate.zmax".to_owned()]);
+        let (plain_case, plain) = plate(false, true);
+        let eroding = InterfaceSurface::new(&plain_case, &plain, &["plate.zmax".to_owned()]);
+        assert_eq!(
+            (eroding.faces(), eroding.latent()),
+            (surface.faces(), surface.latent()),
+            "a plainly eroding plate has the hybrid plate's latent faces"
+        );
         // Two top faces; four inner faces, each once per side.
         assert_eq!(surface.groups(), &[10]);
         assert_eq!(surface.latent(), (2..10).collect::<Vec<u64>>());
@@ -253,8 +271,8 @@ mod tests {
     }
 
     #[test]
-    fn a_plate_that_is_not_hybrid_has_no_latent_faces() {
-        let (loaded, solver) = plate(false);
+    fn a_plate_that_cannot_lose_elements_has_no_latent_faces() {
+        let (loaded, solver) = plate(false, false);
         let surface = InterfaceSurface::new(&loaded, &solver, &["plate.zmax".to_owned()]);
         assert_eq!(surface.groups(), &[2]);
         assert!(surface.latent().is_empty());

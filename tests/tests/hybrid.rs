@@ -101,7 +101,8 @@ fn eroding_hybrid_elements_become_particles_with_mass_and_momentum_conserved() {
 
 /// (d) of the hybrid-zone brief. Measured: 1.23 %, with the crater's wall the
 /// conversions uncover in the contact surface (the same case with plain erosion,
-/// `hybrid = false`: 0.49 %, 0.85 % before springs started unloaded). It was 27 %
+/// `hybrid = false`: 0.90 %; 0.49 % before eroded elements uncovered faces, 0.85 %
+/// before springs started unloaded). It was 27 %
 /// while contact caught particles beside a crater's rim, 16.8 % while it caught particles behind a face that had not come in
 /// from the outside, 4.2 % while a pair's stiffness followed the shrinking step and
 /// the springs on a face that went away vanished from the account, and 5.8 % with the
@@ -188,5 +189,42 @@ fn the_whipple_bumper_ring_turns_into_particles_where_the_hole_reaches_it() {
     assert_eq!(last, rows[0]["active_elements"] - converted as f64);
     let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
     assert!(energy.abs() <= 0.01, "energy balance {energy}");
+    let _ = std::fs::remove_dir_all(out);
+}
+
+/// Plain erosion (the hybrid plate with `hybrid = false`) gets the same crater wall:
+/// the faces that eroded elements uncover join the contact (LS-DYNA's eroding contact),
+/// so the sphere has to erode its way through the plate. It has gone through by 1 µs
+/// (3 mm of travel through 1 mm), so at least every element under its footprint has
+/// gone: 12 columns of 0.5 mm elements whose centres lie within its 1 mm radius, 2
+/// layers each. Measured: 84 elements eroded, energy balance 0.90 %. Before eroded
+/// elements uncovered faces, 16 went and the particles passed into the elements behind
+/// them.
+#[test]
+fn plain_erosion_uncovers_the_faces_the_debris_meets_and_keeps_the_balances() {
+    let out = scratch("plain-erosion");
+    let o = coupler(&[
+        "run",
+        "cases/hybrid-plate.toml",
+        "--threads",
+        "1",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap_or_default(),
+        "--set",
+        "fem.parts[0].hybrid=false",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = metrics(&out);
+    assert_eq!(
+        m["interface"]["converted_particles"].as_u64(),
+        Some(0),
+        "{m}"
+    );
+    let eroded = 288 - m["elements"].as_u64().unwrap_or(288);
+    assert!(eroded >= 24, "only {eroded} elements eroded: {m}");
+    mass_and_momentum_hold_across_conversions(&out);
+    let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
+    assert!(energy.abs() <= 0.02, "energy balance {energy}");
     let _ = std::fs::remove_dir_all(out);
 }
