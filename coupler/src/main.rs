@@ -10,6 +10,16 @@ use hvi_coupler::launch::{LaunchSpec, Player, build, players};
 use hvi_coupler::master::MasterOptions;
 use sph_solver::cli::{CliError, ParticipantArgs, RunArgs, run_sph};
 
+/// `println!` that gives up quietly once standard output has closed (`coupler run … |
+/// head`): a run's record is its output folder, and a closed pipe must not end it with
+/// a panic.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 #[derive(Debug, Parser)]
 #[command(
     name = "coupler",
@@ -119,7 +129,7 @@ fn plots(dir: &std::path::Path, case: Option<&std::path::Path>) -> Result<(), Cl
     if dir.join("bench.json").exists() {
         let path =
             hvi_coupler::report::redraw_bench(dir).map_err(|e| CliError::Failed(e.to_string()))?;
-        println!("{}", path.display());
+        say!("{}", path.display());
         return Ok(());
     }
     let mut options = hvi_plot::RunPlotOptions::default();
@@ -130,7 +140,7 @@ fn plots(dir: &std::path::Path, case: Option<&std::path::Path>) -> Result<(), Cl
     let written =
         hvi_plot::plots_for_run(dir, &options).map_err(|e| CliError::Failed(e.to_string()))?;
     for path in &written {
-        println!("{}", path.display());
+        say!("{}", path.display());
     }
     Ok(())
 }
@@ -143,28 +153,34 @@ fn check(
 ) -> Result<(), CliError> {
     let loaded = hvi_case::load_with(case, resolution, set, &LoadOptions { allow_unsafe })?;
     let c = &loaded.case;
-    println!(
+    say!(
         "case {} ({}): {}",
         c.name,
         loaded.resolution.as_deref().unwrap_or("as written"),
         case.display()
     );
     if !c.description.is_empty() {
-        println!("  {}", c.description);
+        say!("  {}", c.description);
     }
-    println!(
+    say!(
         "  time: end {:.3} µs, measure {:.3} µs after contact, frames every {:.3} µs",
         c.time.end * 1e6,
         c.time.measure * 1e6,
         c.time.output_interval * 1e6
     );
     let scene = sph_solver::scene::summarise(&loaded);
-    println!(
+    say!(
         "  {:<14} {:<20} {:<9} {:>11} {:>11} {:>11} {:>10}",
-        "part", "material", "shape", "spacing mm", "particles", "mass g", "speed m/s"
+        "part",
+        "material",
+        "shape",
+        "spacing mm",
+        "particles",
+        "mass g",
+        "speed m/s"
     );
     for p in &scene.parts {
-        println!(
+        say!(
             "  {:<14} {:<20} {:<9} {:>11.4} {:>11} {:>11.4} {:>10.1}",
             p.name,
             p.material,
@@ -176,15 +192,17 @@ fn check(
         );
     }
     for s in &c.symmetry {
-        println!(
+        say!(
             "  symmetry plane {:?} = {} m, material {:?}",
-            s.axis, s.position, s.keep
+            s.axis,
+            s.position,
+            s.keep
         );
     }
     if let Some(b) = &c.deactivation_box {
-        println!("  deactivation box {:?} .. {:?} m", b.min, b.max);
+        say!("  deactivation box {:?} .. {:?} m", b.min, b.max);
     }
-    println!(
+    say!(
         "  total: {} particles; estimated dt {:.3e} s, about {} steps, about {:.0} MiB",
         scene.particles,
         scene.estimated_dt,
@@ -193,11 +211,14 @@ fn check(
     );
     for (i, interface) in c.interfaces.iter().enumerate() {
         match interface {
-            hvi_case::coupling::Interface::Tied(t) => println!(
+            hvi_case::coupling::Interface::Tied(t) => say!(
                 "  interfaces[{i}]: tied, slaves of `{}` in {:?} .. {:?} m onto `{}`",
-                t.sph_part, t.slaves.min, t.slaves.max, t.fe_segments
+                t.sph_part,
+                t.slaves.min,
+                t.slaves.max,
+                t.fe_segments
             ),
-            hvi_case::coupling::Interface::Penalty(p) => println!(
+            hvi_case::coupling::Interface::Penalty(p) => say!(
                 "  interfaces[{i}]: penalty{}, parts {:?} against `{}`, stiffness scale {}, damping {}",
                 if p.bonded { " (bonded)" } else { "" },
                 p.sph_parts,
@@ -208,7 +229,7 @@ fn check(
         }
     }
     if let Some(m) = &c.mock {
-        println!("  mock partner: {m:?}");
+        say!("  mock partner: {m:?}");
     }
     if let Some(model) = &c.fem {
         let fem =
@@ -227,13 +248,15 @@ fn check(
                 ),
                 None => String::new(),
             };
-            println!(
+            say!(
                 "  FE part {:<14} {:<20} {:>8} elements{hybrid}",
-                part.name, part.material, elements
+                part.name,
+                part.material,
+                elements
             );
         }
         if let Some(e) = &model.erosion {
-            println!(
+            say!(
                 "  FE erosion: effective plastic strain {}, on spall {}",
                 e.plastic_strain
                     .map_or_else(|| "never".to_owned(), |s| s.to_string()),
@@ -241,7 +264,7 @@ fn check(
             );
         }
         let dt = fem.stable_dt();
-        println!(
+        say!(
             "  FE: {} elements, {} nodes; stable dt {:.3e} s (smallest element), about {} steps",
             fem.element_count(),
             fem.positions().len(),
@@ -258,9 +281,12 @@ fn check(
 
 /// Prints the metrics of a `metrics.json` document against its reference.
 fn print_metrics(json: &serde_json::Value) {
-    println!(
+    say!(
         "{:<40} {:>12} {:>12} {:>9}",
-        "metric", "value", "reference", "error %"
+        "metric",
+        "value",
+        "reference",
+        "error %"
     );
     if let Some(metrics) = json["metrics"].as_object() {
         for (name, value) in metrics {
@@ -272,7 +298,7 @@ fn print_metrics(json: &serde_json::Value) {
                 .as_f64()
                 .map(|e| format!("{e:+.2}"))
                 .unwrap_or_default();
-            println!(
+            say!(
                 "{name:<40} {:>12.4} {reference:>12} {error:>9}",
                 value.as_f64().unwrap_or(f64::NAN)
             );
@@ -300,9 +326,12 @@ fn run_fem(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<(), CliError> 
         fem_solver::FemError::Checkpoint(_) => CliError::Usage(e.to_string()),
         _ => CliError::Failed(e.to_string()),
     })?;
-    println!(
+    say!(
         "{}: {} elements, {} steps, {:.1} s wall",
-        case.case.name, summary.elements, summary.steps, summary.wall_s
+        case.case.name,
+        summary.elements,
+        summary.steps,
+        summary.wall_s
     );
     print_metrics(&summary.json);
     Ok(())
@@ -362,7 +391,7 @@ fn run_coupled_case(
         );
     }
     let summary = run_coupled(case, &spec, transport, &options).map_err(coupler_error)?;
-    println!(
+    say!(
         "{}: {} steps, {:.1} s wall, energy balance {:.2e}",
         case.case.name,
         summary.run.steps,
@@ -486,7 +515,7 @@ fn stress(
         ),
     )
     .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))?;
-    println!("{table}");
+    say!("{table}");
     let failed = results.iter().filter(|r| !r.outcome.passed()).count();
     if failed > 0 {
         return Err(CliError::Failed(format!(
@@ -565,7 +594,7 @@ fn bench(
         }))
         .map_err(|e| CliError::Failed(e.to_string()))?,
     )?;
-    println!("{table}");
+    say!("{table}");
     Ok(())
 }
 

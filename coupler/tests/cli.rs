@@ -29,3 +29,21 @@ fn missing_case_file_is_one_line_error() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("no-such-case.toml"), "{err}");
 }
+
+/// `coupler check CASE | head` and the like: standard output closed before the first
+/// line is written (a pipe whose reader has gone) ends the command normally, not with
+/// a panic about a broken pipe.
+#[test]
+fn a_closed_standard_output_is_not_a_panic() {
+    let (reader, writer) = std::io::pipe().expect("pipe");
+    drop(reader);
+    let o = Command::new(env!("CARGO_BIN_EXE_coupler"))
+        .args(["check", "cases/flyer-plate-sph.toml"])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .unwrap_or_else(|e| panic!("coupler: {e}"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && !err.contains("panicked"), "{err}");
+}
