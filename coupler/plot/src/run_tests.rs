@@ -2,6 +2,7 @@
 
 use std::fmt::Write as _;
 
+use super::fe::{bodies, fe_shapes};
 use super::*;
 use crate::canvas::tests::{png_size, test_dir};
 
