@@ -28,14 +28,16 @@ fn history(out: &Path) -> Vec<std::collections::BTreeMap<String, f64>> {
 /// Runs `cases/hybrid-plate.toml` over `transport` into a scratch folder of its own for
 /// each `test` (the tests run side by side).
 fn run(test: &str, transport: &str) -> std::path::PathBuf {
-    run_case("hybrid-plate", test, transport)
+    run_case("hybrid-plate", test, transport, &[])
 }
 
-/// Runs `cases/<case>.toml` as [`run`] does.
-fn run_case(case: &str, test: &str, transport: &str) -> std::path::PathBuf {
+/// Runs `cases/<case>.toml` as [`run`] does, with the further `coupler run` arguments
+/// `extra` (presets, `--set` overrides).
+fn run_case(case: &str, test: &str, transport: &str, extra: &[&str]) -> std::path::PathBuf {
     let out = scratch(&format!("{case}-{test}-{transport}"));
     let file = format!("cases/{case}.toml");
-    let o = coupler(&[
+    let out_s = out.to_string_lossy().into_owned();
+    let mut args = vec![
         "run",
         &file,
         "--threads",
@@ -44,8 +46,10 @@ fn run_case(case: &str, test: &str, transport: &str) -> std::path::PathBuf {
         "--transport",
         transport,
         "--out",
-        out.to_str().unwrap_or_default(),
-    ]);
+        &out_s,
+    ];
+    args.extend_from_slice(extra);
+    let o = coupler(&args);
     assert!(
         o.status.success(),
         "{transport}: {}",
@@ -123,7 +127,7 @@ fn the_hybrid_plate_keeps_its_energy_accounted_within_two_percent() {
 /// Measured: 66 conversions, 0.45 % energy balance.
 #[test]
 fn a_bonded_tie_releases_the_slaves_of_converted_elements_and_keeps_the_balances() {
-    let out = run_case("hybrid-joint", "bonded", "threads");
+    let out = run_case("hybrid-joint", "bonded", "threads", &[]);
     let m = metrics(&out);
     let converted = m["interface"]["converted_particles"].as_u64().unwrap_or(0);
     let released = m["interface"]["released_bonds"].as_u64().unwrap_or(0);
@@ -142,35 +146,31 @@ fn a_bonded_tie_releases_the_slaves_of_converted_elements_and_keeps_the_balances
 /// released, energy balance 0.42 % (docs/bench/whipple-hybrid-ring.md).
 #[test]
 fn the_whipple_bumper_ring_turns_into_particles_where_the_hole_reaches_it() {
-    let out = scratch("whipple-ring");
-    let o = coupler(&[
-        "run",
-        "cases/whipple-7.1.toml",
-        "--resolution",
-        "coarse",
-        "--threads",
-        "2",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap_or_default(),
-        "--set",
-        "time.end=1.5e-6",
-        "--set",
-        "time.measure=1.5e-6",
-        "--set",
-        "parts[1].shape.box.max=[4.0e-3,4.0e-3,0.8e-3]",
-        "--set",
-        "fem.parts[0].mesh.opening.max=[4.0e-3,4.0e-3]",
-        "--set",
-        "interfaces[0].slaves.min=[3.76e-3,-1.0,-1.0e-3]",
-        "--set",
-        "interfaces[0].slaves.max=[4.0e-3,4.0e-3,2.0e-3]",
-        "--set",
-        "interfaces[1].slaves.min=[-1.0,3.76e-3,-1.0e-3]",
-        "--set",
-        "interfaces[1].slaves.max=[3.76e-3,4.0e-3,2.0e-3]",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = run_case(
+        "whipple-7.1",
+        "ring",
+        "threads",
+        &[
+            "--resolution",
+            "coarse",
+            "--set",
+            "time.end=1.5e-6",
+            "--set",
+            "time.measure=1.5e-6",
+            "--set",
+            "parts[1].shape.box.max=[4.0e-3,4.0e-3,0.8e-3]",
+            "--set",
+            "fem.parts[0].mesh.opening.max=[4.0e-3,4.0e-3]",
+            "--set",
+            "interfaces[0].slaves.min=[3.76e-3,-1.0,-1.0e-3]",
+            "--set",
+            "interfaces[0].slaves.max=[4.0e-3,4.0e-3,2.0e-3]",
+            "--set",
+            "interfaces[1].slaves.min=[-1.0,3.76e-3,-1.0e-3]",
+            "--set",
+            "interfaces[1].slaves.max=[3.76e-3,4.0e-3,2.0e-3]",
+        ],
+    );
     let m = metrics(&out);
     let converted = m["interface"]["converted_particles"].as_u64().unwrap_or(0);
     let released = m["interface"]["released_bonds"].as_u64().unwrap_or(0);
@@ -202,19 +202,12 @@ fn the_whipple_bumper_ring_turns_into_particles_where_the_hole_reaches_it() {
 /// them.
 #[test]
 fn plain_erosion_uncovers_the_faces_the_debris_meets_and_keeps_the_balances() {
-    let out = scratch("plain-erosion");
-    let o = coupler(&[
-        "run",
-        "cases/hybrid-plate.toml",
-        "--threads",
-        "1",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap_or_default(),
-        "--set",
-        "fem.parts[0].hybrid=false",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = run_case(
+        "hybrid-plate",
+        "plain-erosion",
+        "threads",
+        &["--set", "fem.parts[0].hybrid=false"],
+    );
     let m = metrics(&out);
     assert_eq!(
         m["interface"]["converted_particles"].as_u64(),
