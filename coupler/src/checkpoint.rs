@@ -51,8 +51,8 @@ pub struct LoopState {
     pub time: f64,
     /// Steps completed.
     pub step: u64,
-    /// Energy the penalty interfaces spent so far: damper dissipation and springs
-    /// released when their face went away (J).
+    /// Energy the interfaces spent so far: damper dissipation, springs released when
+    /// their face went away, tied slaves' releases (J).
     pub spent: f64,
     /// The last step (s).
     pub dt_prev: f64,
@@ -63,6 +63,9 @@ pub struct LoopState {
     pub contact_engaged: Vec<Vec<(usize, crate::interface::Engagement)>>,
     /// Each bonded tie's released slaves (indices into its slaves), ascending.
     pub bonds_released: Vec<Vec<usize>>,
+    /// Each tied interface's released slaves (indices into its slaves), ascending.
+    #[serde(default)]
+    pub slaves_released: Vec<Vec<usize>>,
     /// What the run measured so far (its wall-clock times are not kept).
     pub run: CoupledRun,
 }

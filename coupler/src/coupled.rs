@@ -106,6 +106,7 @@ pub fn run_coupled(
             "max_bond_stretch_m": measured.max_bond_stretch,
             "converted_particles": measured.converted,
             "released_bonds": measured.released_bonds,
+            "released_slaves": measured.released_slaves,
         },
         "energy": {
             "initial_j": e0,

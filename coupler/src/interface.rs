@@ -124,15 +124,46 @@ pub fn attach(
 /// Tied interface: the slaves' mass and forces go to the master nodes by the shape
 /// functions, and the master-node velocities come back to the slaves. With one dt for
 /// both solvers this is the monolithic central-difference update of the joined body.
+///
+/// The tie follows the structure's boundary: when a slave's face leaves the surface (the
+/// element under it erodes, or the hybrid zone turns it into particles) the slave is
+/// released for good ([`release`](Self::release)): its mass Nₐ mₛ comes off the master
+/// nodes and it goes on as a free particle at its last velocity vₛ = Σₐ Nₐ vₐ, which
+/// keeps the momentum exactly.
 #[derive(Clone, Debug)]
 pub struct Tied {
     pub slaves: Vec<Attachment>,
+    /// Per face of the interface: on the structure's surface now.
+    pub on_surface: Vec<bool>,
+    /// Per slave: released (its face left the surface).
+    pub released: Vec<bool>,
+}
+
+/// A tied slave let go by [`Tied::release`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Release {
+    /// Particle index.
+    pub particle: usize,
+    /// Kinetic energy the release takes out of the joined body (J):
+    /// ½ mₛ (Σₐ Nₐ |vₐ|² − |Σₐ Nₐ vₐ|²) ≥ 0, the motion of the face's nodes relative to
+    /// the slave point that the slave's share of their mass carried. The free particle
+    /// keeps ½ mₛ |vₛ|² of the ½ mₛ Σₐ Nₐ |vₐ|² the nodes lose.
+    pub kinetic_loss: f64,
 }
 
 impl Tied {
-    /// mₐ += Σₛ Nₐ(ξₛ) mₛ, once before step 0.
+    /// A tie of `slaves` on `faces` faces, all on the surface, none released.
+    pub fn new(slaves: Vec<Attachment>, faces: usize) -> Self {
+        Self {
+            released: vec![false; slaves.len()],
+            on_surface: vec![true; faces],
+            slaves,
+        }
+    }
+
+    /// mₐ += Σₛ Nₐ(ξₛ) mₛ over the slaves not released.
     pub fn add_mass(&self, particle_mass: &[f64], node_mass: &mut [f64]) {
-        for s in &self.slaves {
+        for s in self.held() {
             for a in 0..4 {
                 node_mass[s.nodes[a]] += s.weights[a] * particle_mass[s.particle];
             }
@@ -141,7 +172,7 @@ impl Tied {
 
     /// Fₐ += Σₛ Nₐ fₛ with fₛ the slave's own SPH force at tⁿ.
     pub fn add_forces(&self, particle_force: &[Vec3], node_force: &mut [Vec3]) {
-        for s in &self.slaves {
+        for s in self.held() {
             let f = particle_force[s.particle];
             for a in 0..4 {
                 for k in 0..3 {
@@ -151,20 +182,52 @@ impl Tied {
         }
     }
 
-    /// vₛ = Σₐ Nₐ vₐ^{n+½}, the slaves' prescribed velocities.
+    /// vₛ = Σₐ Nₐ vₐ^{n+½}, the held slaves' prescribed velocities.
     pub fn slave_velocities(&self, node_velocity: &[Vec3]) -> Vec<(usize, Vec3)> {
+        self.held()
+            .map(|s| (s.particle, interpolate(s, node_velocity)))
+            .collect()
+    }
+
+    /// Releases the slaves whose face left the surface: their mass share Nₐ mₛ goes
+    /// into `node_mass_off` (kg, to take off the nodes), and each released slave is
+    /// returned with the kinetic energy its release takes (at the node velocities
+    /// `node_velocity`, v^{n−½}, which its own velocity interpolates).
+    pub fn release(
+        &mut self,
+        particle_mass: &[f64],
+        node_velocity: &[Vec3],
+        node_mass_off: &mut [f64],
+    ) -> Vec<Release> {
+        let mut out = Vec::new();
+        for (s, released) in self.slaves.iter().zip(&mut self.released) {
+            if *released || self.on_surface[s.face] {
+                continue;
+            }
+            *released = true;
+            let m = particle_mass[s.particle];
+            let mut nodes_kinetic = 0.0;
+            for a in 0..4 {
+                node_mass_off[s.nodes[a]] += s.weights[a] * m;
+                let v = node_velocity[s.nodes[a]];
+                nodes_kinetic += s.weights[a] * dot(v, v);
+            }
+            let v = interpolate(s, node_velocity);
+            out.push(Release {
+                particle: s.particle,
+                kinetic_loss: (0.5 * m * (nodes_kinetic - dot(v, v))).max(0.0),
+            });
+        }
+        out
+    }
+
+    /// The slaves still held.
+    fn held(&self) -> impl Iterator<Item = &Attachment> {
         self.slaves
             .iter()
-            .map(|s| {
-                let mut v = [0.0; 3];
-                for a in 0..4 {
-                    for k in 0..3 {
-                        v[k] += s.weights[a] * node_velocity[s.nodes[a]][k];
-                    }
-                }
-                (s.particle, v)
-            })
-            .collect()
+            .zip(&self.released)
+            .filter(|&(_, &released)| !released)
+            .map(|(s, _)| s)
     }
 }
 

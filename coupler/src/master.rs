@@ -80,6 +80,9 @@ pub struct CoupledRun {
     /// Bonded slaves released because their face left the surface.
     #[serde(default)]
     pub released_bonds: u64,
+    /// Tied slaves released because their face left the surface.
+    #[serde(default)]
+    pub released_slaves: u64,
     /// Ids of those that became interface candidates (penalty contact), in order; they
     /// follow the `particles` candidates of the set-up.
     #[serde(default)]
@@ -98,8 +101,9 @@ pub struct Totals {
     pub time: f64,
     pub particles: Summary,
     pub structure: Summary,
-    /// Energy in the penalty springs plus what they spent so far: their dampers'
-    /// dissipation and the springs released when their face went away (J).
+    /// Energy in the penalty springs plus what the interfaces spent so far: the
+    /// dampers' dissipation, the springs released when their face went away, and the
+    /// kinetic energy of the tied slaves' releases ([`crate::interface::Release`]) (J).
     pub interface: f64,
 }
 
@@ -120,7 +124,8 @@ struct Coupling {
     tied: Vec<Tied>,
     bonded: Vec<Bonded>,
     contact: Vec<Contact>,
-    /// Each bonded tie's and each contact's faces among the structure's.
+    /// Each tied interface's, bonded tie's and contact's faces among the structure's.
+    tied_faces: Vec<Range<usize>>,
     bonded_faces: Vec<Range<usize>>,
     contact_faces: Vec<Range<usize>>,
     /// Particle index → prescribed (tied slave).
@@ -162,6 +167,7 @@ fn set_up(
         tied: Vec::new(),
         bonded: Vec::new(),
         contact: Vec::new(),
+        tied_faces: Vec::new(),
         bonded_faces: Vec::new(),
         contact_faces: Vec::new(),
         prescribed: vec![false; particles.ids.len()],
@@ -216,7 +222,8 @@ fn set_up(
                     }
                     c.prescribed[s.particle] = true;
                 }
-                c.tied.push(Tied { slaves: attached });
+                c.tied.push(Tied::new(attached, group(i)?.nodes.len()));
+                c.tied_faces.push(structure.group_ranges[i].clone());
             }
             Interface::Penalty(p) => {
                 let parts: Vec<&str> = p.sph_parts.iter().map(String::as_str).collect();
@@ -290,7 +297,9 @@ fn set_up(
         for s in &attached {
             c.prescribed[s.particle] = true;
         }
-        c.tied.push(Tied { slaves: attached });
+        c.tied.push(Tied::new(attached, faces.nodes.len()));
+        c.tied_faces
+            .push(structure.group_ranges.last().cloned().unwrap_or_default());
     }
     Ok(c)
 }
@@ -430,6 +439,7 @@ pub fn run(
         mut next_history,
         contact_engaged,
         bonds_released,
+        slaves_released,
         run: _,
     } = match restart {
         Some(r) => {
@@ -468,6 +478,12 @@ pub fn run(
     for (b, released) in coupling.bonded.iter_mut().zip(bonds_released) {
         for j in released {
             b.released[j] = true;
+        }
+    }
+    for (t, released) in coupling.tied.iter_mut().zip(slaves_released) {
+        for j in released {
+            t.released[j] = true;
+            coupling.prescribed[t.slaves[j].particle] = false;
         }
     }
     let start_time = time;
@@ -521,6 +537,11 @@ pub fn run(
                     .iter()
                     .map(|b| (0..b.released.len()).filter(|&j| b.released[j]).collect())
                     .collect(),
+                slaves_released: coupling
+                    .tied
+                    .iter()
+                    .map(|t| (0..t.released.len()).filter(|&j| t.released[j]).collect())
+                    .collect(),
                 run: run.clone(),
             };
             crate::checkpoint::write(loaded, o, &state)?;
@@ -562,6 +583,9 @@ pub fn run(
                 ),
             });
         }
+        for (t, range) in coupling.tied.iter_mut().zip(&coupling.tied_faces) {
+            t.on_surface.copy_from_slice(&ss.on_surface[range.clone()]);
+        }
         for (b, range) in coupling.bonded.iter_mut().zip(&coupling.bonded_faces) {
             b.on_surface.copy_from_slice(&ss.on_surface[range.clone()]);
         }
@@ -570,6 +594,17 @@ pub fn run(
         }
         ps.update(&pr.records);
         ss.update(node_records);
+        // Tied slaves whose face went: their mass leaves the nodes, they go on free.
+        let mut node_mass_off = vec![0.0; ss.ids.len()];
+        let mut freed = Vec::new();
+        for t in &mut coupling.tied {
+            for r in t.release(&ps.mass, &ss.velocity, &mut node_mass_off) {
+                coupling.prescribed[r.particle] = false;
+                spent += r.kinetic_loss;
+                freed.push(r.particle);
+            }
+        }
+        run.released_slaves += freed.len() as u64;
         let dt = hvi_case::step_towards(pr.header.dt.min(sr.header.dt), t_end - time);
         if !(dt.is_finite() && dt > 0.0) {
             return Err(CouplerError::Setup(format!(
@@ -611,10 +646,17 @@ pub fn run(
             penalty.released += s.released;
         }
         spent += penalty.damping_power * dt + penalty.released;
+        // A contact force on a tied slave acts on the joined body: its master nodes take
+        // it, as they take the slave's own SPH force (the particles ignore forces on
+        // slaves).
+        for t in &coupling.tied {
+            t.add_forces(&particle_force, &mut node_force);
+        }
 
         let node_records: Vec<Record> = (0..ss.ids.len())
             .map(|n| Record {
                 id: ss.ids[n],
+                mass: node_mass_off[n],
                 force: node_force[n],
                 ..Record::default()
             })
@@ -650,6 +692,9 @@ pub fn run(
             for (i, v) in t.slave_velocities(&ss.velocity) {
                 particle_records[i].velocity = v;
             }
+        }
+        for &i in &freed {
+            particle_records[i].mass = ps.mass[i];
         }
         let mut advance = Message::new(MessageKind::Advance, step, particle_records);
         attach_particles(&mut advance, &new_particles);

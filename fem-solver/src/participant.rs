@@ -2,7 +2,8 @@
 //! of the segment sets that the case's interfaces name (with the latent faces of
 //! [`crate::surface`] under penalty contact on a hybrid part, and each step the faces
 //! whose state changed), takes external nodal forces and
-//! the slave mass carried by its nodes, and answers each step with its new nodal
+//! the slave mass carried by its nodes (at `Couple`; an `Advance` record's `mass` takes
+//! a released slave's share off again), and answers each step with its new nodal
 //! kinematics.
 //!
 //! Elements of a hybrid part that erode during a step come back in `Advanced` as the
@@ -237,6 +238,26 @@ impl FemParticipant {
     }
 }
 
+impl FemParticipant {
+    /// Takes the released slaves' mass `r.mass` (kg) off node index `n`. The coupler
+    /// sums the shares in another order than at `Couple`, so a node losing all its
+    /// slaves may be left a round-off residue, never a negative mass.
+    fn release_mass(&mut self, n: usize, r: &Record) -> Result<(), ParticipantError> {
+        let added = self.solver.added_masses()[n];
+        if !(r.mass.is_finite() && r.mass >= 0.0 && r.mass <= added * (1.0 + 1e-9)) {
+            return Err(ParticipantError::new(format!(
+                "{NAME}, step {}: released mass {} kg on node {} is not a finite mass \
+                 between 0 and the {added} kg it carries",
+                self.solver.steps(),
+                r.mass,
+                r.id,
+            )));
+        }
+        self.solver.added_mass_mut()[n] = (added - r.mass).max(0.0);
+        Ok(())
+    }
+}
+
 impl Participant for FemParticipant {
     fn name(&self) -> &str {
         NAME
@@ -294,6 +315,9 @@ impl Participant for FemParticipant {
             let n = self.node_index(r.id)?;
             for k in 0..3 {
                 forces[n][k] += r.force[k];
+            }
+            if r.mass != 0.0 {
+                self.release_mass(n, r)?;
             }
         }
         self.solver.external_forces_mut().copy_from_slice(&forces);

@@ -132,3 +132,43 @@ fn unknown_nodes_are_refused_with_their_id() {
     let e = p.advance(1e-9, &bad).unwrap_err().to_string();
     assert!(e.contains("999999"), "{e}");
 }
+
+#[test]
+fn released_slave_mass_leaves_the_nodes_and_no_more_than_they_carry() {
+    let mut p = participant();
+    let d = p.initialise().unwrap();
+    let added: Vec<Record> = d
+        .records
+        .iter()
+        .map(|r| Record {
+            id: r.id,
+            mass: 2.0 * r.mass,
+            ..Record::default()
+        })
+        .collect();
+    p.couple(&added).unwrap();
+    let report = p.prepare().unwrap();
+    let n = report.records[0].id;
+    let own = p.solver().nodal_masses()[n as usize];
+    let mut f = loads(&report.records, 0);
+    f[0].mass = 2.0 * own;
+    let total: f64 = p.solver().nodal_masses().iter().sum::<f64>()
+        + p.solver().added_masses().iter().sum::<f64>();
+    let summary = p.advance(0.5 * report.dt, &f).unwrap().summary;
+    assert_eq!(p.solver().added_masses()[n as usize], 0.0);
+    let expected = total - 2.0 * own;
+    assert!(
+        (summary.mass - expected).abs() <= 1e-14 * total,
+        "{} against {expected}",
+        summary.mass
+    );
+    let report = p.prepare().unwrap();
+    assert_eq!(report.records[0].mass, own);
+    let mut f = loads(&report.records, 1);
+    f[0].mass = 0.01 * own;
+    let e = p.advance(0.5 * report.dt, &f).unwrap_err().to_string();
+    assert!(
+        e.contains(&format!("node {n}")) && e.contains("released mass"),
+        "{e}"
+    );
+}

@@ -10,7 +10,7 @@
 //! | `Interface` | every candidate, ascending id: id, mass (kg), position x⁰ (m), velocity v^{−½} (m/s) |
 //! | `Couple` | the slaves: id (any other field is ignored) |
 //! | `Report` | every candidate, ascending id: id, mass, position xⁿ, velocity v^{n−½}, force m·aⁿ (N, its own SPH sum, no external force). A candidate the deactivation box removed keeps its record with mass, velocity and force zero at its last position. |
-//! | `Advance` | slaves: id, velocity v^{n+½} (prescribed); other candidates: id, force (N, external, this step only). Records of removed particles are ignored. |
+//! | `Advance` | slaves: id, velocity v^{n+½} (prescribed); other candidates: id, force (N, external, this step only); a slave's record with mass > 0 releases it: a free candidate from this step on, with its force. Records of removed particles are ignored. |
 //! | `Advanced` | none; after hybrid particles (see `advance_with`), those that became candidates: id, mass, position, velocity |
 //!
 //! Candidates are the particles of each tied interface's `sph_part` inside its `slaves`
@@ -541,6 +541,12 @@ impl Participant for SphParticipant {
             let c = self
                 .candidate(r.id)
                 .ok_or_else(|| self.not_candidate(r.id, "Advance"))?;
+            if self.slave[c] && r.mass > 0.0 {
+                self.slave[c] = false;
+                if let Some(i) = self.active_index(self.candidates[c]) {
+                    self.solver.release(i);
+                }
+            }
             let (what, value) = if self.slave[c] {
                 ("velocity", r.velocity)
             } else {

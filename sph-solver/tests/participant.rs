@@ -209,6 +209,63 @@ fn tied_slaves_move_exactly_at_the_prescribed_velocity() {
 }
 
 #[test]
+fn a_released_slave_rejoins_the_balances_and_moves_on_its_own() {
+    let c = case("release", TIED_AND_PENALTY);
+    let mut p = SphParticipant::new(&c, 1, None).expect("participant");
+    let couple = bottom_layer(&mut p);
+    p.couple(&couple).expect("couple");
+    let slaves: Vec<u64> = couple.iter().map(|r| r.id).collect();
+    let trace = drive(&mut p, &slaves, 0, 3, 0.8);
+    let before = trace.summaries[2];
+    let freed = slaves[0];
+    let report = p.prepare().expect("prepare");
+    let mass = report
+        .records
+        .iter()
+        .find(|r| r.id == freed)
+        .expect("slave")
+        .mass;
+    let records: Vec<Record> = report
+        .records
+        .iter()
+        .map(|r| Record {
+            id: r.id,
+            mass: if r.id == freed { mass } else { 0.0 },
+            velocity: if slaves.contains(&r.id) {
+                SLAVE_VELOCITY
+            } else {
+                [0.0; 3]
+            },
+            ..Record::default()
+        })
+        .collect();
+    let after = p
+        .advance(0.8 * report.dt, &records)
+        .expect("advance")
+        .summary;
+    // Its mass is the particles' again; it was active all along.
+    assert!(
+        (after.mass - before.mass - mass).abs() <= 1e-12 * after.mass,
+        "{} against {} + {mass}",
+        after.mass,
+        before.mass
+    );
+    assert_eq!(after.active, before.active);
+    // The others follow their prescription; it kicks with its own SPH force.
+    drive(&mut p, &slaves[1..], 4, 2, 0.8);
+    let last = p.prepare().expect("prepare");
+    let velocity = |id: u64| {
+        last.records
+            .iter()
+            .find(|r| r.id == id)
+            .expect("id")
+            .velocity
+    };
+    assert_eq!(velocity(slaves[1]), SLAVE_VELOCITY);
+    assert_ne!(velocity(freed), SLAVE_VELOCITY);
+}
+
+#[test]
 fn external_forces_change_momentum_by_their_impulse() {
     let c = case("momentum", PENALTY);
     let mut p = SphParticipant::new(&c, 1, None).expect("participant");

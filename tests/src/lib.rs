@@ -60,3 +60,22 @@ pub fn metric(m: &serde_json::Value, name: &str) -> (f64, Option<f64>) {
         .unwrap_or_else(|| panic!("metric {name} missing in {m}"));
     (value, m["error_pct"][name].as_f64())
 }
+
+/// `cases/hybrid-joint.toml` with its bonded penalty tie replaced by a tied interface on
+/// the same slaves, written into `dir` (the material library by its absolute path);
+/// returns the case file.
+pub fn tied_joint(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(workspace().join("cases/hybrid-joint.toml"))
+        .unwrap_or_else(|e| panic!("cases/hybrid-joint.toml: {e}"));
+    let bonded = "type = \"penalty\"\nbonded = true\nsph_parts = [\"plate-sph\"]";
+    assert!(text.contains(bonded), "the joint's bonded tie moved");
+    let library = workspace().join("cases/materials.toml");
+    let text = format!(
+        "material_library = \"{}\"\n{}",
+        library.display(),
+        text.replace(bonded, "type = \"tied\"\nsph_part = \"plate-sph\"")
+    );
+    let case = dir.join("hybrid-joint-tied.toml");
+    std::fs::write(&case, text).unwrap_or_else(|e| panic!("{}: {e}", case.display()));
+    case
+}

@@ -155,22 +155,3 @@ fn end_time_before_measurement_time() {
         Some(line_of(&text, "measure =")),
     );
 }
-
-#[test]
-fn a_tied_interface_on_a_hybrid_part_is_refused_naming_the_bonded_form() {
-    let joint = std::fs::read_to_string(workspace().join("cases/hybrid-joint.toml"))
-        .unwrap_or_else(|e| panic!("{e}"));
-    let bonded = "type = \"penalty\"\nbonded = true\nsph_parts = [\"plate-sph\"]";
-    assert!(joint.contains(bonded), "the fixture's bonded tie moved");
-    let text = format!(
-        "material_library = \"LIBRARY\"\n{}",
-        joint.replace(bonded, "type = \"tied\"\nsph_part = \"plate-sph\"")
-    );
-    let line = rejected(
-        "tied-hybrid",
-        &text,
-        "interfaces[0].fe_segments",
-        Some(line_of(&text, "fe_segments = \"plate.xmin\"")),
-    );
-    assert!(line.contains("bonded = true"), "{line}");
-}

@@ -1,11 +1,11 @@
 //! The hybrid zone (DESIGN.md, Coupling) end to end: `cases/hybrid-plate.toml`, a
 //! sphere on a free plate whose eroding elements become SPH particles, run by the
 //! `coupler` binary over threads and over shared memory, and `cases/hybrid-joint.toml`,
-//! the same sphere on the joint where an SPH plate is bonded to a hybrid FE plate, and
-//! the Whipple bumper's hybrid ring where the hole opens into it.
+//! the same sphere on the joint where an SPH plate is bonded (or tied) to a hybrid FE
+//! plate, and the Whipple bumper's hybrid ring where the hole opens into it.
 use std::path::Path;
 
-use hvi_e2e::{coupler, metrics, scratch};
+use hvi_e2e::{coupler, metrics, scratch, tied_joint};
 
 /// `history.csv` of a coupled run (one row per step: the case's history interval is 0)
 /// as named columns.
@@ -139,11 +139,50 @@ fn a_bonded_tie_releases_the_slaves_of_converted_elements_and_keeps_the_balances
     let _ = std::fs::remove_dir_all(out);
 }
 
+/// The same joint held by a tied interface: the slaves on the faces of converted
+/// elements are released, their mass taken off the FE nodes, and they go on as free
+/// particles; mass and momentum hold at every step, and the kinetic energy the releases
+/// take is booked. Measured: 68 conversions, 80 of the 96 slaves released, energy
+/// balance 0.53 %.
+#[test]
+fn a_tied_interface_releases_the_slaves_of_converted_elements_and_keeps_the_balances() {
+    let out = scratch("hybrid-joint-tied");
+    let case = tied_joint(&out);
+    let case = case.to_string_lossy().into_owned();
+    let run = out.join("run");
+    let run_s = run.to_string_lossy().into_owned();
+    let o = coupler(&["run", &case, "--threads", "1", "--quiet", "--out", &run_s]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = metrics(&run);
+    let converted = m["interface"]["converted_particles"].as_u64().unwrap_or(0);
+    let tied = m["interface"]["tied_slaves"].as_u64().unwrap_or(0);
+    let released = m["interface"]["released_slaves"].as_u64().unwrap_or(0);
+    assert!(converted >= 10, "only {converted} elements converted: {m}");
+    assert!(
+        released > 0 && released < tied,
+        "{released} of {tied} tied slaves released: {m}"
+    );
+    let rows = history(&run);
+    let (m0, p0) = (rows[0]["mass_kg"], rows[0]["momentum_z"].abs());
+    for r in &rows {
+        let dm = (r["mass_kg"] - m0).abs() / m0;
+        assert!(dm <= 1e-12, "t = {:e} s: mass off by {dm:e}", r["t_s"]);
+        for k in ["momentum_x", "momentum_y", "momentum_z"] {
+            let dp = (r[k] - rows[0][k]).abs() / p0;
+            assert!(dp <= 1e-12, "t = {:e} s: {k} off by {dp:e}", r["t_s"]);
+        }
+    }
+    let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
+    assert!(energy.abs() <= 0.02, "energy balance {energy}");
+    let _ = std::fs::remove_dir_all(out);
+}
+
 /// The shipped Whipple case with its bumper's SPH zone cut to 4 × 4 mm of the quarter,
 /// so that the hole (about 5 mm in radius at 7.1 km/s) opens into the hybrid ring: ring
-/// elements turn into bumper particles, the bonded tie lets go of the slaves on their
-/// faces, and the model keeps its mass. Measured at 1.5 µs: 90 conversions, 37 bonds
-/// released, energy balance 0.42 % (docs/bench/whipple-hybrid-ring.md).
+/// elements turn into bumper particles, the tied interface lets go of the slaves on
+/// their faces, and the model keeps its mass. Measured at 1.5 µs: 90 conversions, 37
+/// slaves released, energy balance 0.40 % (0.42 % with the bonded tie the case had
+/// before; docs/bench/whipple-hybrid-ring.md).
 #[test]
 fn the_whipple_bumper_ring_turns_into_particles_where_the_hole_reaches_it() {
     let out = run_case(
@@ -173,12 +212,12 @@ fn the_whipple_bumper_ring_turns_into_particles_where_the_hole_reaches_it() {
     );
     let m = metrics(&out);
     let converted = m["interface"]["converted_particles"].as_u64().unwrap_or(0);
-    let released = m["interface"]["released_bonds"].as_u64().unwrap_or(0);
+    let released = m["interface"]["released_slaves"].as_u64().unwrap_or(0);
     assert!(
         converted >= 10,
         "only {converted} ring elements converted: {m}"
     );
-    assert!(released > 0, "no bonded slave released: {m}");
+    assert!(released > 0, "no tied slave released: {m}");
     let rows = history(&out);
     let m0 = rows[0]["mass_kg"];
     for r in &rows {

@@ -6,7 +6,7 @@
 //! set a later end (and measurement time), to run a case further.
 use std::path::{Path, PathBuf};
 
-use hvi_e2e::{coupler, metrics, scratch};
+use hvi_e2e::{coupler, metrics, scratch, tied_joint};
 
 const CASE: [&str; 7] = [
     "run",
@@ -202,6 +202,12 @@ fn a_hybrid_run_restarts_bitwise_with_the_crater_wall_it_uncovered() {
     // (stiffness, unloaded gap) and released bonds from the checkpoint.
     restarts_bitwise("cases/hybrid-plate.toml", "0.6e-6", "threads");
     restarts_bitwise("cases/hybrid-joint.toml", "0.6e-6", "threads");
+    // The tied joint: the restored run must keep the slaves released before the
+    // checkpoint free, with their mass off the nodes.
+    let dir = scratch("coupled-restart-tied-joint-case");
+    let tied = tied_joint(&dir);
+    restarts_bitwise(tied.to_str().expect("utf-8 path"), "0.6e-6", "threads");
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! Every case under `cases/` passes `coupler check` at each of its presets: it loads,
 //! its FE model meshes and its interfaces find their parts and face sets. The Whipple
-//! shields carry the hybrid ring of the issue (bonded to the SPH zones, failed elements
+//! shields carry the hybrid ring of the issue (tied to the SPH zones, failed elements
 //! turning into particles of their plate) with ordinary FE beyond it.
 use hvi_e2e::{coupler, workspace};
 
@@ -55,7 +55,7 @@ fn every_shipped_case_passes_check_at_every_preset() {
 }
 
 #[test]
-fn the_whipple_plates_have_a_hybrid_ring_bonded_to_their_sph_zones() {
+fn the_whipple_plates_have_a_hybrid_ring_tied_to_their_sph_zones() {
     for v in ["2.9", "5.4", "7.1"] {
         let out = check(&format!("cases/whipple-{v}.toml"), None);
         for (ring, plate) in [("bumper-ring", "bumper"), ("wall-ring", "rear-wall")] {
@@ -64,12 +64,14 @@ fn the_whipple_plates_have_a_hybrid_ring_bonded_to_their_sph_zones() {
                     && l.contains(&format!("become particles of `{plate}`"))),
                 "{v}: {ring}\n{out}"
             );
-            assert!(
-                out.contains(&format!(
-                    "penalty (bonded), parts [\"{plate}\"] against `{ring}.opening`"
-                )),
-                "{v}: {ring} bond\n{out}"
-            );
+            let ties = out
+                .lines()
+                .filter(|l| {
+                    l.contains(&format!("tied, slaves of `{plate}`"))
+                        && l.ends_with(&format!("onto `{ring}.opening`"))
+                })
+                .count();
+            assert_eq!(ties, 2, "{v}: {ring} ties (along x and y)\n{out}");
         }
         for outer in ["bumper-fe", "wall-fe"] {
             let line = out
@@ -78,6 +80,6 @@ fn the_whipple_plates_have_a_hybrid_ring_bonded_to_their_sph_zones() {
                 .unwrap_or_else(|| panic!("{v}: {outer}\n{out}"));
             assert!(!line.contains("hybrid"), "{v}: {line}");
         }
-        assert!(!out.contains(": tied,"), "{v}: a tied interface\n{out}");
+        assert!(!out.contains("(bonded)"), "{v}: a bonded tie\n{out}");
     }
 }

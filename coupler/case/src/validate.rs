@@ -448,11 +448,10 @@ fn check_metrics(case: &Case, c: &Checker<'_, '_>) -> Check {
     check_hybrid(case, c, &sph_parts)
 }
 
-/// Hybrid FE parts ([`crate::fem::FemPart::hybrid`]): erosion configured, an SPH part to
-/// join, and no tied or bonded interface on their faces (a slave is never released from
-/// a face whose element turned into a particle).
+/// Hybrid FE parts ([`crate::fem::FemPart::hybrid`]): erosion configured and an SPH
+/// part to join. Tied and bonded slaves on their faces are released when the element
+/// under them turns into particles.
 fn check_hybrid(case: &Case, c: &Checker<'_, '_>, sph_parts: &[&str]) -> Check {
-    use crate::coupling::Interface;
     let Some(fem) = &case.fem else {
         return Ok(());
     };
@@ -498,24 +497,6 @@ fn check_hybrid(case: &Case, c: &Checker<'_, '_>, sph_parts: &[&str]) -> Check {
                     )
                 },
             )?,
-        }
-        let prefix = format!("{}.", p.name);
-        for (i, interface) in case.interfaces.iter().enumerate() {
-            let Interface::Tied(t) = interface else {
-                continue;
-            };
-            if t.fe_segments.starts_with(&prefix) {
-                return c.fail(
-                    &KeyPath::default().k("interfaces").i(i).k("fe_segments"),
-                    &format!(
-                        "`{}` lies on the hybrid part `{}`: tied slaves carry their mass on \
-                         the structure and are not released when the elements under them \
-                         turn into particles; tie them with a bonded penalty interface \
-                         (`type = \"penalty\"`, `bonded = true`), whose slaves are",
-                        t.fe_segments, p.name
-                    ),
-                );
-            }
         }
     }
     Ok(())

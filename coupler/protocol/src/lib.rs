@@ -42,8 +42,9 @@ use iceoryx2::prelude::ZeroCopySend;
 /// the mass. Version 4: `Advanced` from the structure and `Advance` to the particles
 /// carry the particles of the hybrid zone ([`Header::particles`], [`NewParticle`]).
 /// Version 5: the structure's `Interface` names its latent faces and its `Report` the
-/// faces whose state changed ([`Header::face_states`]).
-pub const PROTOCOL_VERSION: u32 = 5;
+/// faces whose state changed ([`Header::face_states`]). Version 6: `Advance` releases
+/// tied slaves through the records' `mass` (see [`Record`]).
+pub const PROTOCOL_VERSION: u32 = 6;
 
 /// Bytes of free text in a header (error messages, partner names, checkpoint folders).
 pub const TEXT_LEN: usize = 512;
@@ -232,7 +233,7 @@ impl Header {
 /// | `Interface` | candidate particles: id, mass, position, velocity | nodes: id, mass, position, velocity; then 4 records per face (corner node ids in `id`, counter-clockwise seen from outside); then one record per face group (`id` = its face count); then one record per latent face (`id` = face index) |
 /// | `Couple` | slave (prescribed) particles: id | nodes with added mass: id, mass |
 /// | `Report` | id, mass, position, velocity (v^{n−½}), force (its own SPH sum at tⁿ) | id, mass (own plus added), position, velocity; then one record per face not in its start state (`id` = face index) |
-/// | `Advance` | id, velocity (prescribed, slaves), force (external, others) | id, force (external) |
+/// | `Advance` | id, velocity (prescribed, slaves), force (external, others); mass > 0 (its own): a slave released from this step on, a free particle with a force like the others | id, force (external); mass: added mass taken off the node from this step on (kg, ≥ 0; the released slaves' shares) |
 /// | `Advanced` | none | id, position (x^{n+1}), velocity (v^{n+½}) |
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]

@@ -94,9 +94,7 @@ fn tied_mapping_conserves_mass_and_force_and_interpolates_velocity() {
         faces: &faces,
         node_positions: &x,
     };
-    let tied = Tied {
-        slaves: attach(0, &[0, 1], &[7, 8], &p, masters, 0.1).unwrap(),
-    };
+    let tied = Tied::new(attach(0, &[0, 1], &[7, 8], &p, masters, 0.1).unwrap(), 1);
     let mut m = vec![0.0; 4];
     tied.add_mass(&[2.0, 3.0], &mut m);
     assert!((m.iter().sum::<f64>() - 5.0).abs() < 1e-15);
@@ -113,6 +111,81 @@ fn tied_mapping_conserves_mass_and_force_and_interpolates_velocity() {
             assert!((vs[k] - [1.0, -2.0, 0.5][k]).abs() < 1e-15);
         }
     }
+}
+
+/// Node velocities of a unit square face that stretches, shears and moves along z.
+const STRETCHING: [Vec3; 4] = [
+    [-1.0, 0.0, 2.0],
+    [1.0, 0.5, 2.0],
+    [1.5, 1.0, 3.0],
+    [-0.5, 0.0, 4.0],
+];
+
+#[test]
+fn a_released_slave_takes_its_mass_share_and_momentum_off_the_nodes_once() {
+    let (faces, x) = square();
+    let p = vec![[0.25, 0.6, 0.05], [0.9, 0.1, 0.05]];
+    let masters = Masters {
+        segments: "s",
+        faces: &faces,
+        node_positions: &x,
+    };
+    let mass = [2.0, 3.0];
+    let mut tied = Tied::new(attach(0, &[0, 1], &[7, 8], &p, masters, 0.1).unwrap(), 1);
+    let mut off = vec![0.0; 4];
+    assert!(tied.release(&mass, &STRETCHING, &mut off).is_empty());
+    assert_eq!(off, vec![0.0; 4], "nothing leaves while the face stands");
+    let before = tied.slave_velocities(&STRETCHING);
+    tied.on_surface[0] = false;
+    let released = tied.release(&mass, &STRETCHING, &mut off);
+    assert_eq!(
+        released.iter().map(|r| r.particle).collect::<Vec<_>>(),
+        vec![0, 1]
+    );
+    assert!((off.iter().sum::<f64>() - 5.0).abs() < 1e-15);
+    // The nodes lose Σₐ offₐ vₐ of momentum; the free slaves carry mₛ vₛ of it.
+    for k in 0..3 {
+        let nodes: f64 = (0..4).map(|a| off[a] * STRETCHING[a][k]).sum();
+        let slaves: f64 = before.iter().map(|&(i, v)| mass[i] * v[k]).sum();
+        assert!(
+            (nodes - slaves).abs() < 1e-14,
+            "{k}: {nodes} against {slaves}"
+        );
+    }
+    // The loss is the nodes' kinetic energy share less the free slaves'.
+    let nodes: f64 = (0..4)
+        .map(|a| 0.5 * off[a] * dot(STRETCHING[a], STRETCHING[a]))
+        .sum();
+    let slaves: f64 = before.iter().map(|&(i, v)| 0.5 * mass[i] * dot(v, v)).sum();
+    let loss: f64 = released.iter().map(|r| r.kinetic_loss).sum();
+    assert!(
+        loss > 0.0 && (loss - (nodes - slaves)).abs() < 1e-13,
+        "{loss}"
+    );
+    // Released for good: no mass, force or velocity any more, and no second release.
+    assert!(tied.slave_velocities(&STRETCHING).is_empty());
+    let mut m = vec![0.0; 4];
+    tied.add_mass(&mass, &mut m);
+    assert_eq!(m, vec![0.0; 4]);
+    let mut again = vec![0.0; 4];
+    assert!(tied.release(&mass, &STRETCHING, &mut again).is_empty());
+    assert_eq!(again, vec![0.0; 4]);
+}
+
+#[test]
+fn a_slave_released_from_a_rigidly_moving_face_takes_no_kinetic_energy() {
+    let (faces, x) = square();
+    let masters = Masters {
+        segments: "s",
+        faces: &faces,
+        node_positions: &x,
+    };
+    let p = vec![[0.3, 0.7, 0.05]];
+    let mut tied = Tied::new(attach(0, &[0], &[1], &p, masters, 0.1).unwrap(), 1);
+    tied.on_surface[0] = false;
+    let released = tied.release(&[2.0], &[[1.0, -2.0, 0.5]; 4], &mut vec![0.0; 4]);
+    assert_eq!(released.len(), 1);
+    assert!(released[0].kinetic_loss.abs() < 1e-14, "{:?}", released[0]);
 }
 
 #[test]

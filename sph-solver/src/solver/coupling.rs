@@ -140,6 +140,16 @@ impl Solver {
         c.velocity[index] = velocity;
     }
 
+    /// Ends the prescription of the particle at array index `index` (a tied slave whose
+    /// face went away): from the next [`advance`](Self::advance) on it kicks with its own
+    /// forces from its last velocity, and the balances count it again. Nothing happens
+    /// to a particle that is not prescribed.
+    pub fn release(&mut self, index: usize) {
+        if let Some(p) = self.coupling.prescribed.get_mut(index) {
+            *p = false;
+        }
+    }
+
     /// Whether the particle at array index `index` has a prescribed velocity.
     pub fn is_prescribed(&self, index: usize) -> bool {
         self.coupling.is_prescribed(index)
