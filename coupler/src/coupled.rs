@@ -222,9 +222,35 @@ fn measure(
         MetricsSettings::DebrisCloud(m) => {
             crate::arrival::measure(loaded, m, out, contact, &mut metrics, &mut reference)?
         }
+        MetricsSettings::Whipple(_) => {
+            if crate::plate_holes::reaches_past_sph_zones(loaded, &metrics)
+                && let Some(holes) = crate::plate_holes::measure(loaded, out)?
+            {
+                count_standing_material(&mut metrics, holes);
+            }
+        }
         _ => {}
     }
     Ok((metrics, reference))
+}
+
+/// Replaces the particles' hole metrics with `holes`, measured on all the plates'
+/// standing material ([`crate::plate_holes`]), and keeps the particles' diameters as
+/// `sph_only_<name>`.
+fn count_standing_material(metrics: &mut Values, holes: Values) {
+    let is_hole = |k: &str| k.starts_with("bumper_hole") || k.starts_with("rear_wall_hole");
+    let particles: Vec<(String, f64)> = metrics
+        .iter()
+        .filter(|(k, _)| is_hole(k))
+        .map(|(k, v)| (k.clone(), *v))
+        .collect();
+    for (k, v) in particles {
+        metrics.remove(&k);
+        if k.ends_with("diameter_mm") {
+            metrics.insert(format!("sph_only_{k}"), v);
+        }
+    }
+    metrics.extend(holes);
 }
 
 fn axis_letter(a: hvi_case::Axis) -> char {

@@ -17,6 +17,7 @@ pub mod solver;
 pub mod state;
 pub mod view;
 
+pub use measurement::whipple_tracker;
 pub use participant::SphParticipant;
 pub use solver::{Adopted, Solver, SolverState};
 pub use state::{Energies, Removed, Snapshot, StageTimes, StepInfo};

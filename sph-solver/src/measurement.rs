@@ -120,6 +120,41 @@ fn part(case: &LoadedCase, name: &str) -> Result<usize, SphError> {
         .ok_or_else(|| setup_error(case, format!("no part `{name}`")))
 }
 
+/// The tracker of a case whose `[metrics]` are a `whipple` (`None` for other kinds): the
+/// plates' geometry from their SPH parts' shapes (faces, ρ·thickness, spacing), the
+/// impact speed and point from the projectile's, and the model's share of the plane.
+/// The coupler uses it too, to measure the holes with the FE material counted.
+pub fn whipple_tracker(case: &LoadedCase) -> Result<Option<WhippleTracker>, SphError> {
+    let c = &case.case;
+    let MetricsSettings::Whipple(m) = &c.metrics else {
+        return Ok(None);
+    };
+    let pi = part(case, &m.projectile)?;
+    let (bi, wi) = (part(case, &m.bumper)?, part(case, &m.rear_wall)?);
+    let speed = c.parts[pi].velocity[m.axis.index()].abs();
+    let centre = shape_centre(&c.parts[pi].shape);
+    let others: Vec<usize> = (0..3).filter(|&k| k != m.axis.index()).collect();
+    let plate = |i: usize| {
+        let [front_face, rear_face] = axial_extent(&c.parts[i].shape, m.axis);
+        PlateGeometry {
+            axis: m.axis,
+            front_face,
+            rear_face,
+            areal_density: case.material_of(i).density * (rear_face - front_face),
+            impact_speed: speed,
+            center: [centre[others[0]], centre[others[1]]],
+            spacing: case.part_spacing(i),
+        }
+    };
+    Ok(Some(WhippleTracker::new(
+        m.clone(),
+        plate(bi),
+        plate(wi),
+        [pi as u16, bi as u16, wi as u16],
+        symmetry_fraction(case, m.axis, centre),
+    )))
+}
+
 impl Measurement {
     /// The measurement the case asks for, and the time of first contact (s) that the
     /// measurement time counts from.
@@ -156,30 +191,9 @@ impl Measurement {
                 (measurement, contact)
             }
             MetricsSettings::Whipple(m) => {
-                let pi = part(case, &m.projectile)?;
-                let (bi, wi) = (part(case, &m.bumper)?, part(case, &m.rear_wall)?);
-                let speed = c.parts[pi].velocity[m.axis.index()].abs();
-                let centre = shape_centre(&c.parts[pi].shape);
-                let others: Vec<usize> = (0..3).filter(|&k| k != m.axis.index()).collect();
-                let plate = |i: usize| {
-                    let [front_face, rear_face] = axial_extent(&c.parts[i].shape, m.axis);
-                    PlateGeometry {
-                        axis: m.axis,
-                        front_face,
-                        rear_face,
-                        areal_density: case.material_of(i).density * (rear_face - front_face),
-                        impact_speed: speed,
-                        center: [centre[others[0]], centre[others[1]]],
-                        spacing: case.part_spacing(i),
-                    }
-                };
-                let tracker = WhippleTracker::new(
-                    m.clone(),
-                    plate(bi),
-                    plate(wi),
-                    [pi as u16, bi as u16, wi as u16],
-                    symmetry_fraction(case, m.axis, centre),
-                );
+                let tracker = whipple_tracker(case)?
+                    .ok_or_else(|| setup_error(case, "the Whipple metrics found no tracker"))?;
+                let (pi, bi) = (part(case, &m.projectile)?, part(case, &m.bumper)?);
                 let contact = contact_time(solver, case, pi, bi, m.axis);
                 (Measurement::Whipple(Box::new(tracker)), contact)
             }

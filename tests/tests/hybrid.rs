@@ -5,7 +5,7 @@
 //! plate, and the Whipple bumper's hybrid ring where the hole opens into it.
 use std::path::Path;
 
-use hvi_e2e::{coupler, metrics, scratch, tied_joint};
+use hvi_e2e::{coupler, metric, metrics, scratch, tied_joint};
 
 /// `history.csv` of a coupled run (one row per step: the case's history interval is 0)
 /// as named columns.
@@ -218,6 +218,15 @@ fn the_whipple_bumper_ring_turns_into_particles_where_the_hole_reaches_it() {
         "only {converted} ring elements converted: {m}"
     );
     assert!(released > 0, "no tied slave released: {m}");
+    // The hole reaches past the 4 mm zone, so it is measured with the ring's standing
+    // elements counted (coupler/src/plate_holes.rs); material added to the slab can
+    // only close an annulus sooner.
+    let (hole, _) = metric(&m, "bumper_hole_diameter_mm");
+    let (particles, _) = metric(&m, "sph_only_bumper_hole_diameter_mm");
+    assert!(
+        hole > 0.0 && hole <= particles * (1.0 + 1e-9),
+        "{hole} mm with the FE material, {particles} mm without"
+    );
     let rows = history(&out);
     let m0 = rows[0]["mass_kg"];
     for r in &rows {

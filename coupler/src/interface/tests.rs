@@ -183,7 +183,7 @@ fn a_slave_released_from_a_rigidly_moving_face_takes_no_kinetic_energy() {
     let p = vec![[0.3, 0.7, 0.05]];
     let mut tied = Tied::new(attach(0, &[0], &[1], &p, masters, 0.1).unwrap(), 1);
     tied.on_surface[0] = false;
-    let released = tied.release(&[2.0], &[[1.0, -2.0, 0.5]; 4], &mut vec![0.0; 4]);
+    let released = tied.release(&[2.0], &[[1.0, -2.0, 0.5]; 4], &mut [0.0; 4]);
     assert_eq!(released.len(), 1);
     assert!(released[0].kinetic_loss.abs() < 1e-14, "{:?}", released[0]);
 }

@@ -78,6 +78,10 @@ pub const HISTOGRAM_MAX_FACTOR: f64 = 1.1;
 pub const FAST_VELOCITY_FRACTION: f64 = 0.9;
 /// Half-size, in bins, of the largest grid the open-area search uses.
 pub const MAX_GRID_HALF_BINS: i64 = 2048;
+/// Relative margin under the hole threshold within which an annulus or an open-area bin
+/// counts as reaching it (closed): far above round-off and the frames' printed digits,
+/// far below one particle's share of a bin.
+const THRESHOLD_TIE: f64 = 1e-6;
 /// Annuli beyond this index are ignored (a stray particle must not allocate gigabytes).
 const MAX_ANNULI: usize = 1 << 22;
 
@@ -547,16 +551,18 @@ fn crater_with(
     }
     let sigma =
         |k: usize| annuli[k] / (fraction * std::f64::consts::PI * w * w * (2 * k + 1) as f64);
-    let diameter_mm = (0..annuli.len()).find(|&k| sigma(k) >= closing).map(|k| {
-        let r = if k == 0 {
-            0.0
-        } else {
-            let (s0, s1) = (sigma(k - 1), sigma(k));
-            let r0 = (k as f64 - 0.5) * w;
-            r0 + w * ((closing - s0) / (s1 - s0)).clamp(0.0, 1.0)
-        };
-        2.0 * r * 1e3
-    });
+    let diameter_mm = (0..annuli.len())
+        .find(|&k| sigma(k) >= closing * (1.0 - THRESHOLD_TIE))
+        .map(|k| {
+            let r = if k == 0 {
+                0.0
+            } else {
+                let (s0, s1) = (sigma(k - 1), sigma(k));
+                let r0 = (k as f64 - 0.5) * w;
+                r0 + w * ((closing - s0) / (s1 - s0)).clamp(0.0, 1.0)
+            };
+            2.0 * r * 1e3
+        });
 
     // Open area: square bins with the impact point on a corner.
     let mut bins: HashMap<(i64, i64), f64> = HashMap::new();
@@ -574,7 +580,13 @@ fn crater_with(
         *bins.entry((b[0], b[1])).or_insert(0.0) += m;
     }
     let in_range = |b: (i64, i64)| b.0 >= lo[0] && b.0 <= hi[0] && b.1 >= lo[1] && b.1 <= hi[1];
-    let open = |b: (i64, i64)| bins.get(&b).copied().unwrap_or(0.0) / (w * w) < closing;
+    // A bin of the undisturbed plate holds t/w particles of mass ρw³, so at 2 or 4
+    // particles through the plate one holding half of them is at the 50 % threshold
+    // exactly: it is closed ("reaches"), whatever the round-off of the masses (ρ·w³
+    // against ρ·t·w²/2, or the six digits of a frame's masses) says.
+    let open = |b: (i64, i64)| {
+        bins.get(&b).copied().unwrap_or(0.0) / (w * w) < closing * (1.0 - THRESHOLD_TIE)
+    };
     let mut seen: HashSet<(i64, i64)> = HashSet::new();
     let mut queue: VecDeque<(i64, i64)> = VecDeque::new();
     for b in [(-1, -1), (0, -1), (-1, 0), (0, 0)] {

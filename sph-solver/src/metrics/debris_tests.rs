@@ -150,6 +150,41 @@ fn hole_in_plate_gives_known_diameter_full_and_quarter_alike() {
     assert_eq!(mf.slab_particles, 4 * mq.slab_particles);
 }
 
+/// Two particle layers through the plate: an open-area bin holding one layer holds half
+/// the plate's areal mass, the threshold exactly. It is closed even when the masses'
+/// round-off puts it a hair below (here 1e-12), as the six digits of a frame's masses or
+/// ρ·w³ against ρ·t·w²/2 do. (The annuli are left out: on a lattice as coarse as their
+/// width, the share of a half-density ring that an annulus holds scatters about 50 %.)
+#[test]
+fn a_bin_at_the_threshold_exactly_is_closed_whatever_the_round_off() {
+    let dx = 0.25e-3;
+    let g = PlateGeometry {
+        rear_face: 2.0 * dx,
+        ..geometry(dx, 2703.0 * 2.0 * dx)
+    };
+    let plate = holed_plate(dx, 12.0e-3, 3.0e-3, 2, true);
+    let mut p = Particles::default();
+    for (i, x) in plate.position.iter().enumerate() {
+        // Between r = 3 and 6 mm only the lower layer is left.
+        if x[0].hypot(x[1]) < 6.0e-3 && x[2] > dx {
+            continue;
+        }
+        let m = plate.mass[i] * (1.0 - 1e-12);
+        p.push(0, *x, plate.velocity[i], m, plate.smoothing_length[i]);
+    }
+    let m = crater(&p.view(), &g, &settings(), 0.25);
+    let d_eq = m.equivalent_diameter_mm.unwrap();
+    assert!(
+        (d_eq - 6.0).abs() <= 2.0 * dx * 1e3,
+        "equivalent diameter {d_eq}"
+    );
+    let extent = m.max_extent_mm.unwrap();
+    assert!(
+        (extent - 6.0).abs() <= 4.0 * dx * 1e3,
+        "max extent {extent}"
+    );
+}
+
 #[test]
 fn intact_plate_has_zero_hole_and_far_openings_do_not_count() {
     let dx = 2e-4;

@@ -225,6 +225,14 @@ impl WhippleTracker {
         });
     }
 
+    /// The bumper's and the rear wall's geometry, each with its SPH part index.
+    pub fn plates(&self) -> [(&PlateGeometry, u16); 2] {
+        [
+            (&self.bumper, self.bumper_part),
+            (&self.rear_wall, self.rear_wall_part),
+        ]
+    }
+
     /// The frames' hole samples.
     pub fn holes(&self) -> &[HoleSample] {
         &self.holes
