@@ -10,6 +10,23 @@ fn participant() -> FemParticipant {
     FemParticipant::new(&loaded, 1, None).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The participant coupled with twice each interface node's own mass added.
+fn with_twice_its_mass_added() -> FemParticipant {
+    let mut p = participant();
+    let d = p.initialise().unwrap();
+    let added: Vec<Record> = d
+        .records
+        .iter()
+        .map(|r| Record {
+            id: r.id,
+            mass: 2.0 * r.mass,
+            ..Record::default()
+        })
+        .collect();
+    p.couple(&added).unwrap();
+    p
+}
+
 /// A push along +z on every interface node, growing with the step (small enough to
 /// keep the nodes below the speed guard's bound).
 fn loads(nodes: &[Record], step: usize) -> Vec<Record> {
@@ -59,18 +76,7 @@ fn interface_is_the_named_segment_set_with_outward_faces() {
 
 #[test]
 fn external_forces_give_exactly_their_impulse_and_added_mass_slows_the_nodes() {
-    let mut p = participant();
-    let d = p.initialise().unwrap();
-    let added: Vec<Record> = d
-        .records
-        .iter()
-        .map(|r| Record {
-            id: r.id,
-            mass: 2.0 * r.mass,
-            ..Record::default()
-        })
-        .collect();
-    p.couple(&added).unwrap();
+    let mut p = with_twice_its_mass_added();
     let mut dt_prev = 0.0;
     let mut impulse = 0.0;
     let mut momentum = 0.0;
@@ -135,18 +141,7 @@ fn unknown_nodes_are_refused_with_their_id() {
 
 #[test]
 fn released_slave_mass_leaves_the_nodes_and_no_more_than_they_carry() {
-    let mut p = participant();
-    let d = p.initialise().unwrap();
-    let added: Vec<Record> = d
-        .records
-        .iter()
-        .map(|r| Record {
-            id: r.id,
-            mass: 2.0 * r.mass,
-            ..Record::default()
-        })
-        .collect();
-    p.couple(&added).unwrap();
+    let mut p = with_twice_its_mass_added();
     let report = p.prepare().unwrap();
     let n = report.records[0].id;
     let own = p.solver().nodal_masses()[n as usize];

@@ -85,8 +85,8 @@ fn push_at(
     (fp, step)
 }
 
-#[test]
-fn tied_mapping_conserves_mass_and_force_and_interpolates_velocity() {
+/// Particles 0 and 1 (ids 7, 8) tied to the unit square, 0.05 m above it.
+fn two_slaves_on_the_square() -> Tied {
     let (faces, x) = square();
     let p = vec![[0.25, 0.6, 0.05], [0.9, 0.1, 0.05]];
     let masters = Masters {
@@ -94,7 +94,12 @@ fn tied_mapping_conserves_mass_and_force_and_interpolates_velocity() {
         faces: &faces,
         node_positions: &x,
     };
-    let tied = Tied::new(attach(0, &[0, 1], &[7, 8], &p, masters, 0.1).unwrap(), 1);
+    Tied::new(attach(0, &[0, 1], &[7, 8], &p, masters, 0.1).unwrap(), 1)
+}
+
+#[test]
+fn tied_mapping_conserves_mass_and_force_and_interpolates_velocity() {
+    let tied = two_slaves_on_the_square();
     let mut m = vec![0.0; 4];
     tied.add_mass(&[2.0, 3.0], &mut m);
     assert!((m.iter().sum::<f64>() - 5.0).abs() < 1e-15);
@@ -123,15 +128,8 @@ const STRETCHING: [Vec3; 4] = [
 
 #[test]
 fn a_released_slave_takes_its_mass_share_and_momentum_off_the_nodes_once() {
-    let (faces, x) = square();
-    let p = vec![[0.25, 0.6, 0.05], [0.9, 0.1, 0.05]];
-    let masters = Masters {
-        segments: "s",
-        faces: &faces,
-        node_positions: &x,
-    };
     let mass = [2.0, 3.0];
-    let mut tied = Tied::new(attach(0, &[0, 1], &[7, 8], &p, masters, 0.1).unwrap(), 1);
+    let mut tied = two_slaves_on_the_square();
     let mut off = vec![0.0; 4];
     assert!(tied.release(&mass, &STRETCHING, &mut off).is_empty());
     assert_eq!(off, vec![0.0; 4], "nothing leaves while the face stands");
