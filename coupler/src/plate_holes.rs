@@ -330,12 +330,15 @@ pub fn measure(
     if loaded.case.fem.is_none() || !sph_pvd.is_file() || !fe_pvd.is_file() {
         return Ok(None);
     }
+    let fe_entries = read_pvd(&fe_pvd).map_err(plot_error)?;
     let pairs = common_frames(
         &read_pvd(&sph_pvd).map_err(plot_error)?,
-        &read_pvd(&fe_pvd).map_err(plot_error)?,
+        &fe_entries,
         loaded.case.time.end,
     );
-    let Some((_, first_fe)) = pairs.first() else {
+    // The elements' reference geometry and masses come from the structure's first
+    // frame, t = 0.
+    let (Some(first_fe), false) = (fe_entries.first(), pairs.is_empty()) else {
         return Ok(None);
     };
     let initial = read_frame(&first_fe.file, Some(&["part", "eroded"])).map_err(plot_error)?;
