@@ -510,6 +510,9 @@ pub fn run(
     };
     let progress = options.progress && std::io::stderr().is_terminal();
     let mut last_progress = Instant::now();
+    // Mass the released tied slaves take off each node this step; zero but in the rare
+    // steps that release one, so it is kept across steps and cleared after those.
+    let mut node_mass_off = vec![0.0; ss.ids.len()];
     while time < t_end * (1.0 - 1e-12) {
         if options.stop.load(Ordering::Relaxed) {
             return Err(CouplerError::Interrupted { step, time });
@@ -595,7 +598,6 @@ pub fn run(
         ps.update(&pr.records);
         ss.update(node_records);
         // Tied slaves whose face went: their mass leaves the nodes, they go on free.
-        let mut node_mass_off = vec![0.0; ss.ids.len()];
         let mut freed = Vec::new();
         for t in &mut coupling.tied {
             for r in t.release(&ps.mass, &ss.velocity, &mut node_mass_off) {
@@ -661,6 +663,9 @@ pub fn run(
                 ..Record::default()
             })
             .collect();
+        if !freed.is_empty() {
+            node_mass_off.fill(0.0);
+        }
         let mut advance = Message::new(MessageKind::Advance, step, node_records);
         advance.header.time = time;
         advance.header.dt = dt;
