@@ -37,6 +37,15 @@
 //! taken from the neighbour list of xⁿ: a pair that separates into the support over the
 //! half step is missed where the kernel gradient is nearly zero.
 //!
+//! *Work pass* (`sph.energy_equation = "compatible"` only; after the kick, over the force
+//! pass's pairs, positions, stresses and velocities): the power that books the kick's
+//! work into the internal energy, with v̄ᵢⱼ = v̄ᵢ − v̄ⱼ and v̄ = ½(v^{n−½} + v^{n+½}),
+//! - Pᵢ = −Σⱼ mⱼ v̄ᵢⱼ·(σᵢ/ρᵢ²)·∇ᵢW − ½ Σⱼ mⱼ v̄ᵢⱼ·Eᵢⱼ·∇ᵢW (W/kg).
+//!
+//! With ∇ᵢWᵢⱼ = −∇ⱼWⱼᵢ and Eᵢⱼ = Eⱼᵢ, Σᵢ mᵢ Pᵢ = −Σᵢ mᵢ v̄ᵢ·aᵢ: times the kick's step it is
+//! minus the change of Σ ½ mᵢ |vᵢ|², exactly (Owen 2014, "A compatibly differenced total
+//! energy conserving form of SPH").
+//!
 //! Πᵢⱼ = (−α c̄ μᵢⱼ + β μᵢⱼ²)/ρ̄ for vᵢⱼ·xᵢⱼ < 0, μᵢⱼ = h̄ vᵢⱼ·xᵢⱼ/(rᵢⱼ² + 0.01 h̄²)
 //! (Monaghan 1992); artificial stress Rᵢ = −ε σ⁺ᵢ/ρᵢ² from the tensile principal stresses
 //! with fᵢⱼ = W(r)/W(Δp), Δp = h̄/h_factor (Monaghan 2000; Gray, Monaghan & Swift 2001).
@@ -263,6 +272,55 @@ fn particle_deformation<K: Kernel, const INTEGRAL: bool>(
     let g = &out.mass_weighted_gradient;
     out.density_rate = -(g[0][0] + g[1][1] + g[2][2]);
     out
+}
+
+/// The work power Pᵢ (W/kg, module docs) of every included real entry; `mean_velocity` holds
+/// v̄ for every entry, ghosts mirrored.
+pub fn work_power<K: Kernel>(
+    grid: &NeighbourGrid,
+    list: &NeighbourList,
+    entries: &Entries,
+    constants: &PairConstants,
+    mean_velocity: &[[f64; 3]],
+    out: &mut [f64],
+) {
+    for_each_particle(out, entries, constants, |i, integral| {
+        if integral {
+            particle_work_power::<K, true>(i, grid, list, entries, constants, mean_velocity)
+        } else {
+            particle_work_power::<K, false>(i, grid, list, entries, constants, mean_velocity)
+        }
+    });
+}
+
+#[inline(always)]
+fn particle_work_power<K: Kernel, const INTEGRAL: bool>(
+    i: usize,
+    grid: &NeighbourGrid,
+    list: &NeighbourList,
+    entries: &Entries,
+    k: &PairConstants,
+    mean_velocity: &[[f64; 3]],
+) -> f64 {
+    let (pi, di) = (&entries.position[i], &entries.data[i]);
+    let vi = mean_velocity[i];
+    let mut power = 0.0;
+    for &s in list.of(i) {
+        let dj = &grid.sorted_data[s as usize];
+        let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
+        let vj = mean_velocity[grid.sorted_entry[s as usize] as usize];
+        let v = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
+        let mut a = p.artificial_stress;
+        for c in 0..3 {
+            a[c] -= p.viscous_pressure;
+        }
+        for c in 0..6 {
+            a[c] = di.stress_term[c] + 0.5 * a[c];
+        }
+        let ag = sym_times(&a, &p.gradient);
+        power -= dj.mass * (v[0] * ag[0] + v[1] * ag[1] + v[2] * ag[2]);
+    }
+    power
 }
 
 /// Accelerations of every included real entry.

@@ -18,6 +18,7 @@
 //! checkpoints of the state ([`coupling`]).
 
 mod coupling;
+mod work;
 
 use std::time::Instant;
 
@@ -65,6 +66,10 @@ pub struct Solver {
     deformation: Vec<DeformationRates>,
     forces: Vec<ForceRates>,
     kinetic_scratch: Vec<f64>,
+    /// The energy the equation of state takes at the end of the constitutive update:
+    /// e^{n+1} (J/kg).
+    eos_energy: Vec<f64>,
+    work: work::WorkBooking,
     constants: PairConstants,
     time: f64,
     step: u64,
@@ -260,6 +265,8 @@ impl Solver {
             deformation: Vec::new(),
             forces: Vec::new(),
             kinetic_scratch: Vec::new(),
+            eos_energy: Vec::new(),
+            work: work::WorkBooking::default(),
             constants,
             time: 0.0,
             step: 0,
@@ -447,7 +454,7 @@ impl Solver {
                 accelerations::<CubicSpline>(grid, list, entries, constants, out)
             }
         });
-        if dt > 0.0 && self.constants.artificial_stress_on {
+        if dt > 0.0 && self.constants.artificial_stress_on && !self.compatible_energy() {
             let p = &mut self.particles;
             for ((e, rates), active) in p
                 .internal_energy
@@ -495,16 +502,22 @@ impl Solver {
     }
 
     /// Density, energy and smoothing length over `dt` from the deformation rates, the
-    /// deviatoric stress update, EOS and spall; refreshes the real entries' data.
+    /// deviatoric stress update, EOS and spall; refreshes the real entries' data. Under
+    /// the compatible energy equation e stays as the kick booked it, and the EOS takes
+    /// e^{n+1} predicted half a step on.
     fn update_constitutive_state(&mut self, dt: f64) {
         let h_min = self.settings.h_min_factor;
         let h_max = self.settings.h_max_factor;
         let epsilon = self.settings.artificial_stress_epsilon;
         let continuity = self.settings.continuity;
+        let compatible = self.compatible_energy();
         let materials = &self.materials;
         let rates = &self.deformation;
         let p = &mut self.particles;
         let entries = &mut self.entries;
+        let eos_energy = &mut self.eos_energy;
+        eos_energy.clear();
+        eos_energy.extend_from_slice(&p.internal_energy);
         self.pool.install(|| {
             if dt > 0.0 {
                 let (active, h0, material, pressure) = (
@@ -518,9 +531,10 @@ impl Solver {
                     .zip(p.internal_energy.par_iter_mut())
                     .zip(p.smoothing_length.par_iter_mut())
                     .zip(p.stress.par_iter_mut())
+                    .zip(eos_energy.par_iter_mut())
                     .enumerate()
                     .with_min_len(512)
-                    .for_each(|(i, (((rho, e), h), point))| {
+                    .for_each(|(i, ((((rho, e), h), point), eos_e))| {
                         if !active[i] {
                             return;
                         }
@@ -542,22 +556,28 @@ impl Solver {
                         *h = h.clamp(h_min * h0[i], h_max * h0[i]);
                         let deviatoric_old = point.deviatoric;
                         m.update_deviatoric(point, &r.velocity_gradient, dt, *rho, *e, pressure[i]);
-                        *e += dt
-                            * stress_work_rate(
-                                m,
-                                point,
-                                &deviatoric_old,
-                                pressure[i],
-                                rho_old,
-                                *rho,
-                                *e,
-                                dt,
-                                r,
-                            );
+                        // The compatible equation books the work after the kick; its e is
+                        // at the half step n + 1/2, half a step short of the EOS's n + 1.
+                        let span = if compatible { 0.5 * dt } else { dt };
+                        let rate = stress_work_rate(
+                            m,
+                            point,
+                            &deviatoric_old,
+                            pressure[i],
+                            rho_old,
+                            *rho,
+                            *e,
+                            span,
+                            r,
+                        );
+                        *eos_e = *e + span * rate;
+                        if !compatible {
+                            *e = *eos_e;
+                        }
                     });
             }
             let (active, density, energy, material) =
-                (&p.active, &p.density, &p.internal_energy, &p.material);
+                (&p.active, &p.density, &*eos_energy, &p.material);
             p.stress
                 .par_iter_mut()
                 .zip(p.pressure.par_iter_mut())
@@ -661,6 +681,10 @@ impl Solver {
         let n = self.particles.len();
         let dt_kick = 0.5 * (self.dt_prev + dt);
         let loaded = self.coupling.has_loads();
+        let compatible = self.compatible_energy();
+        if compatible {
+            self.keep_previous_velocity();
+        }
         let (forces, coupling) = (&self.forces, &self.coupling);
         self.kinetic_scratch.resize(n, 0.0);
         let p = &mut self.particles;
@@ -704,7 +728,16 @@ impl Solver {
                     *ke = 0.5 * mass[i] * (vm[0] * vm[0] + vm[1] * vm[1] + vm[2] * vm[2]);
                 });
         });
-        let kinetic: f64 = self.kinetic_scratch.iter().sum();
+        let (kinetic, internal) = if compatible {
+            let work_clock = Instant::now();
+            let booked = self.book_kick_work(dt_kick);
+            let work_s = work_clock.elapsed().as_secs_f64();
+            self.times.forces += work_s;
+            self.times.integration -= work_s;
+            booked
+        } else {
+            (self.kinetic_scratch.iter().sum(), internal)
+        };
         let energies = Energies {
             time: self.time,
             kinetic,

@@ -19,9 +19,11 @@ pub struct Removed {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energies {
     pub time: f64,
-    /// Kinetic energy of the free active particles.
+    /// Kinetic energy of the free active particles: ½ m |v̄ⁿ|² with v̄ⁿ the mean of the
+    /// step's two half-step velocities, or ½ m |v^{n+½}|² under the compatible energy
+    /// equation (`hvi_case::EnergyEquation`), whose internal energy is booked at n + ½.
     pub kinetic: f64,
-    /// Internal energy of all active particles.
+    /// Internal energy of all active particles (at n, or n + ½ as `kinetic`).
     pub internal: f64,
     /// Kinetic plus internal energy of deactivated material.
     pub removed: f64,
@@ -44,7 +46,8 @@ impl Energies {
 pub struct StageTimes {
     /// Packing, symmetry ghosts, counting sort into cells, neighbour list, reordering.
     pub neighbour_search: f64,
-    /// The two pair passes (deformation rates and forces).
+    /// The pair passes: deformation rates, forces, and the work pass of the compatible
+    /// energy equation.
     pub forces: f64,
     /// Density, energy, smoothing length, the deviatoric stress update, EOS and spall.
     pub stress_update: f64,

@@ -2,7 +2,7 @@
 mod common;
 
 use common::{Body, cube, solver};
-use hvi_case::{Aabb, Axis, Shape, Side, SphSettings, SymmetryPlane};
+use hvi_case::{Aabb, Axis, EnergyEquation, Shape, Side, SphSettings, SymmetryPlane};
 
 fn impact_bodies(v: f64) -> Vec<Body> {
     vec![
@@ -75,26 +75,29 @@ fn one_and_two_threads_are_bitwise_identical() {
             keep: Side::Above,
         },
     ];
-    let run = |threads| {
-        let mut s = solver(
-            "Al6061-T6",
-            &impact_bodies(5000.0),
-            0.35e-3,
-            &planes,
-            None,
-            threads,
-        );
+    let run = |threads, energy_equation| {
+        let dx = 0.35e-3;
+        let settings = SphSettings {
+            spacing: Some(dx),
+            energy_equation,
+            ..SphSettings::default()
+        };
+        let bodies = impact_bodies(5000.0);
+        let particles = common::particles_of("Al6061-T6", &bodies, dx, &settings, &planes);
+        let mut s = common::solver_of(particles, "Al6061-T6", settings, &planes, None, threads);
         for _ in 0..40 {
             s.step(f64::INFINITY).expect("step");
         }
         s.snapshot()
     };
-    let (a, b) = (run(1), run(2));
-    assert_eq!(a.position, b.position);
-    assert_eq!(a.velocity, b.velocity);
-    assert_eq!(a.density, b.density);
-    assert_eq!(a.internal_energy, b.internal_energy);
-    assert_eq!(a.von_mises, b.von_mises);
+    for energy_equation in [EnergyEquation::MidStep, EnergyEquation::Compatible] {
+        let (a, b) = (run(1, energy_equation), run(2, energy_equation));
+        assert_eq!(a.position, b.position);
+        assert_eq!(a.velocity, b.velocity);
+        assert_eq!(a.density, b.density);
+        assert_eq!(a.internal_energy, b.internal_energy);
+        assert_eq!(a.von_mises, b.von_mises);
+    }
 }
 
 /// A half model with a symmetry plane reproduces the full model's particles.
@@ -176,18 +179,24 @@ fn deactivation_box_removes_and_accounts() {
     assert!(snap.position.iter().all(|p| p[2] <= 2.5e-3));
 }
 
-/// Relative energy error of the sphere-on-plate impact at 3 km/s after 0.4 µs, at
+/// Relative energy error of the sphere-on-plate impact at `v` (m/s) after 0.4 µs, at
 /// Courant number `cfl`.
-fn impact_energy_error(cfl: f64) -> f64 {
+fn impact_energy_error(
+    v: f64,
+    cfl: f64,
+    energy_equation: EnergyEquation,
+    symmetry: &[SymmetryPlane],
+) -> f64 {
     let dx = 0.4e-3;
     let settings = SphSettings {
         spacing: Some(dx),
         cfl,
+        energy_equation,
         ..SphSettings::default()
     };
-    let bodies = impact_bodies(3000.0);
-    let particles = common::particles_of("Al6061-T6", &bodies, dx, &settings, &[]);
-    let mut s = common::solver_of(particles, "Al6061-T6", settings, &[], None, 2);
+    let bodies = impact_bodies(v);
+    let particles = common::particles_of("Al6061-T6", &bodies, dx, &settings, symmetry);
+    let mut s = common::solver_of(particles, "Al6061-T6", settings, symmetry, None, 2);
     let end = 0.4e-6;
     let mut e0 = None;
     let mut total = 0.0;
@@ -205,8 +214,8 @@ fn impact_energy_error(cfl: f64) -> f64 {
 /// at xⁿ every particle a shock crosses gained energy in proportion to Δt.
 #[test]
 fn a_shock_gains_no_energy_from_the_time_step() {
-    let coarse = impact_energy_error(0.5);
-    let fine = impact_energy_error(0.25);
+    let coarse = impact_energy_error(3000.0, 0.5, EnergyEquation::MidStep, &[]);
+    let fine = impact_energy_error(3000.0, 0.25, EnergyEquation::MidStep, &[]);
     println!("impact energy error: {coarse:+.3e} at CFL 0.5, {fine:+.3e} at 0.25");
     // Measured −2.5e-3 and −1.3e-3; the gradients at xⁿ gave +7.8e-3 and +4.0e-3.
     assert!(coarse.abs() < 4e-3, "CFL 0.5: {coarse:+.3e}");
@@ -214,4 +223,36 @@ fn a_shock_gains_no_energy_from_the_time_step() {
         fine.abs() < 0.6 * coarse.abs(),
         "CFL 0.25: {fine:+.3e} vs {coarse:+.3e}"
     );
+}
+
+/// The compatible energy equation books each kick's work pair by pair, so kinetic plus
+/// internal energy is constant to round-off at any step, across the shocks, the
+/// artificial stress of the plate's tensile rear and the mirrored ghosts of a quarter
+/// model alike.
+#[test]
+fn the_compatible_energy_equation_books_the_kicks_work_to_round_off() {
+    let planes = [
+        SymmetryPlane {
+            axis: Axis::X,
+            position: 0.0,
+            keep: Side::Above,
+        },
+        SymmetryPlane {
+            axis: Axis::Y,
+            position: 0.0,
+            keep: Side::Above,
+        },
+    ];
+    for (v, cfl, symmetry) in [
+        (3000.0, 0.5, &planes[..0]),
+        (5000.0, 0.5, &planes[..]),
+        (5000.0, 0.25, &planes[..]),
+    ] {
+        let error = impact_energy_error(v, cfl, EnergyEquation::Compatible, symmetry);
+        println!(
+            "{v} m/s, CFL {cfl}, {} planes: energy error {error:+.3e}",
+            symmetry.len()
+        );
+        assert!(error.abs() < 1e-12, "{v} m/s, CFL {cfl}: {error:+.3e}");
+    }
 }

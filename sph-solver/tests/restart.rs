@@ -143,6 +143,28 @@ fn restarted_run_is_bitwise_the_uninterrupted_one() {
     let _ = std::fs::remove_dir_all(root);
 }
 
+/// The compatible energy equation keeps no state beyond the particles': its restart is
+/// bitwise too.
+#[test]
+fn a_compatible_energy_run_restarts_bitwise() {
+    let root = temp_dir("compatible");
+    let c = case(&root, &["sph.energy_equation=compatible"]);
+    let (whole, with_checkpoint, fresh) = (root.join("a"), root.join("b"), root.join("c"));
+    run(&c, &whole, CheckpointOptions::default()).expect("uninterrupted run");
+    let every = CheckpointOptions {
+        every: Some(0.55e-6),
+        restart: None,
+    };
+    run(&c, &with_checkpoint, every).expect("run with checkpoints");
+    let restart = CheckpointOptions {
+        every: None,
+        restart: Some(with_checkpoint.join(checkpoint::FILE_NAME)),
+    };
+    run(&c, &fresh, restart).expect("restart in a fresh folder");
+    assert_same_outputs(&whole, &fresh);
+    let _ = std::fs::remove_dir_all(root);
+}
+
 #[test]
 fn bad_checkpoints_are_refused_naming_the_file() {
     let root = temp_dir("bad");

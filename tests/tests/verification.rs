@@ -22,8 +22,28 @@ fn run(case: &str, name: &str, extra: &[&str]) -> serde_json::Value {
 #[test]
 fn flyer_plate_sph_matches_hugoniot() {
     let m = run("cases/flyer-plate-sph.toml", "flyer", &[]);
-    let (p, p_err) = metric(&m, "shock_pressure_gpa");
-    let (us, us_err) = metric(&m, "shock_speed_km_s");
+    assert_hugoniot(&m);
+    let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
+    assert!(energy.abs() <= 0.02, "energy balance {energy}");
+}
+
+/// The same flyer plate with the compatible energy equation: the same shock state, and
+/// the energy the kicks take out of the flyer all in the internal energy, to round-off.
+#[test]
+fn flyer_plate_sph_with_compatible_energy_matches_hugoniot_and_conserves_energy() {
+    let m = run(
+        "cases/flyer-plate-sph.toml",
+        "flyer-compatible",
+        &["--set", "sph.energy_equation=compatible"],
+    );
+    assert_hugoniot(&m);
+    let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
+    assert!(energy.abs() <= 1e-12, "energy balance {energy}");
+}
+
+fn assert_hugoniot(m: &serde_json::Value) {
+    let (p, p_err) = metric(m, "shock_pressure_gpa");
+    let (us, us_err) = metric(m, "shock_speed_km_s");
     assert!(
         p_err.is_some_and(|e| e.abs() <= 3.0),
         "shock pressure {p} GPa ({p_err:?} %)"
@@ -32,13 +52,11 @@ fn flyer_plate_sph_matches_hugoniot() {
         us_err.is_some_and(|e| e.abs() <= 3.0),
         "shock speed {us} km/s ({us_err:?} %)"
     );
-    let (up, _) = metric(&m, "shock_particle_velocity_km_s");
+    let (up, _) = metric(m, "shock_particle_velocity_km_s");
     assert!(
         (up - 1.0).abs() <= 0.03,
         "particle velocity {up} km/s, exact 1"
     );
-    let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
-    assert!(energy.abs() <= 0.02, "energy balance {energy}");
 }
 
 /// Low-amplitude pulse in a uniaxial-strain bar: wave speed within 2 % of c_L.

@@ -145,6 +145,8 @@ pub struct SphSettings {
     pub gradient_normalisation: GradientNormalisation,
     /// Discretisation of the continuity equation (see [`Continuity`]).
     pub continuity: Continuity,
+    /// How the internal energy books the work of the pair forces (see [`EnergyEquation`]).
+    pub energy_equation: EnergyEquation,
     /// Named points whose kernel-weighted stress and velocity go to `gauges.csv`.
     pub gauges: Vec<crate::coupling::SphGauge>,
 }
@@ -195,6 +197,29 @@ pub enum Continuity {
     DenserVolume,
 }
 
+/// How the SPH internal energy books the work of the pair forces.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EnergyEquation {
+    /// deᵢ/dt = (σᵢ/ρᵢ²) : Gᵢ plus the artificial heating, with G on the mid-step
+    /// configuration and the mid-step stress, integrated e ← e + Δt ė. Second order in
+    /// smooth flow; across a shock, where σ, ρ and v jump within a step, the energy it
+    /// books differs from the kinetic energy the forces take out by a first-order amount
+    /// (whipple-7.1 coarse: −3.3 % of the total at CFL 0.5, −1.6 % at 0.25).
+    #[default]
+    MidStep,
+    /// Each kick's work booked exactly (compatible differencing, Caramana et al. 1998;
+    /// for SPH Owen 2014): after the kick of step n, particle i gains
+    /// κⁿ [−Σⱼ mⱼ v̄ᵢⱼ·(σᵢ/ρᵢ²)·∇ᵢW − ½ Σⱼ mⱼ v̄ᵢⱼ·Eᵢⱼ·∇ᵢW] with the forces' own pairs,
+    /// stresses and artificial terms Eᵢⱼ at xⁿ, v̄ = ½(v^{n−½} + v^{n+½}) and κⁿ the kick's
+    /// step. Summed over particles it is minus the kinetic energy ½ m |v^{n+½}|² the kick
+    /// changes, so kinetic plus internal energy is constant to round-off whatever the
+    /// step (external forces aside). The internal energy then lives at the half step;
+    /// the equation of state takes e^{n+1} = e^{n+½} + ½Δt ė with the mid-step rate. One
+    /// more pair pass a step.
+    Compatible,
+}
+
 impl Default for SphSettings {
     fn default() -> Self {
         Self {
@@ -214,6 +239,7 @@ impl Default for SphSettings {
             quiet_stress: 1e3,
             gradient_normalisation: GradientNormalisation::Lattice,
             continuity: Continuity::Mass,
+            energy_equation: EnergyEquation::MidStep,
             gauges: Vec::new(),
         }
     }
