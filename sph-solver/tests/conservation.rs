@@ -20,6 +20,15 @@ fn impact_bodies(v: f64) -> Vec<Body> {
     ]
 }
 
+/// The symmetry planes x = 0 and y = 0 of a quarter model.
+fn quarter_planes() -> [SymmetryPlane; 2] {
+    [Axis::X, Axis::Y].map(|axis| SymmetryPlane {
+        axis,
+        position: 0.0,
+        keep: Side::Above,
+    })
+}
+
 /// Without boundaries the pair forces are antisymmetric: total momentum stays at its
 /// initial value to round-off, and total energy is conserved to the time-integration error.
 #[test]
@@ -63,18 +72,7 @@ fn momentum_conserved_to_round_off_and_energy_bounded() {
 /// The result does not depend on the thread count, bit for bit.
 #[test]
 fn one_and_two_threads_are_bitwise_identical() {
-    let planes = [
-        SymmetryPlane {
-            axis: Axis::X,
-            position: 0.0,
-            keep: Side::Above,
-        },
-        SymmetryPlane {
-            axis: Axis::Y,
-            position: 0.0,
-            keep: Side::Above,
-        },
-    ];
+    let planes = quarter_planes();
     let run = |threads, energy_equation| {
         let dx = 0.35e-3;
         let settings = SphSettings {
@@ -231,18 +229,7 @@ fn a_shock_gains_no_energy_from_the_time_step() {
 /// model alike.
 #[test]
 fn the_compatible_energy_equation_books_the_kicks_work_to_round_off() {
-    let planes = [
-        SymmetryPlane {
-            axis: Axis::X,
-            position: 0.0,
-            keep: Side::Above,
-        },
-        SymmetryPlane {
-            axis: Axis::Y,
-            position: 0.0,
-            keep: Side::Above,
-        },
-    ];
+    let planes = quarter_planes();
     for (v, cfl, symmetry) in [
         (3000.0, 0.5, &planes[..0]),
         (5000.0, 0.5, &planes[..]),

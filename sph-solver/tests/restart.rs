@@ -103,10 +103,11 @@ fn assert_same_outputs(a: &Path, b: &Path) {
     assert_eq!(physics(a), physics(b));
 }
 
-#[test]
-fn restarted_run_is_bitwise_the_uninterrupted_one() {
-    let root = temp_dir("bitwise");
-    let c = case(&root, &[]);
+/// A run with checkpoints, and restarts from one in a fresh folder and in its own, give
+/// the uninterrupted run's outputs bitwise.
+fn assert_restart_is_bitwise(name: &str, overrides: &[&str]) {
+    let root = temp_dir(name);
+    let c = case(&root, overrides);
     let (whole, with_checkpoint, fresh) = (root.join("a"), root.join("b"), root.join("c"));
     run(&c, &whole, CheckpointOptions::default()).expect("uninterrupted run");
     let every = CheckpointOptions {
@@ -143,26 +144,16 @@ fn restarted_run_is_bitwise_the_uninterrupted_one() {
     let _ = std::fs::remove_dir_all(root);
 }
 
+#[test]
+fn restarted_run_is_bitwise_the_uninterrupted_one() {
+    assert_restart_is_bitwise("bitwise", &[]);
+}
+
 /// The compatible energy equation keeps no state beyond the particles': its restart is
 /// bitwise too.
 #[test]
 fn a_compatible_energy_run_restarts_bitwise() {
-    let root = temp_dir("compatible");
-    let c = case(&root, &["sph.energy_equation=compatible"]);
-    let (whole, with_checkpoint, fresh) = (root.join("a"), root.join("b"), root.join("c"));
-    run(&c, &whole, CheckpointOptions::default()).expect("uninterrupted run");
-    let every = CheckpointOptions {
-        every: Some(0.55e-6),
-        restart: None,
-    };
-    run(&c, &with_checkpoint, every).expect("run with checkpoints");
-    let restart = CheckpointOptions {
-        every: None,
-        restart: Some(with_checkpoint.join(checkpoint::FILE_NAME)),
-    };
-    run(&c, &fresh, restart).expect("restart in a fresh folder");
-    assert_same_outputs(&whole, &fresh);
-    let _ = std::fs::remove_dir_all(root);
+    assert_restart_is_bitwise("compatible", &["sph.energy_equation=compatible"]);
 }
 
 #[test]
