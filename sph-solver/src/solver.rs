@@ -66,8 +66,8 @@ pub struct Solver {
     deformation: Vec<DeformationRates>,
     forces: Vec<ForceRates>,
     kinetic_scratch: Vec<f64>,
-    /// The energy the equation of state takes at the end of the constitutive update:
-    /// e^{n+1} (J/kg).
+    /// Under the compatible energy equation, the energy the equation of state takes at
+    /// the end of the constitutive update: e^{n+1} (J/kg).
     eos_energy: Vec<f64>,
     work: work::WorkBooking,
     constants: PairConstants,
@@ -515,9 +515,14 @@ impl Solver {
         let rates = &self.deformation;
         let p = &mut self.particles;
         let entries = &mut self.entries;
+        // Only the compatible equation's EOS takes another energy than e.
         let eos_energy = &mut self.eos_energy;
-        eos_energy.clear();
-        eos_energy.extend_from_slice(&p.internal_energy);
+        if compatible {
+            eos_energy.clear();
+            eos_energy.extend_from_slice(&p.internal_energy);
+        } else {
+            eos_energy.resize(p.len(), 0.0);
+        }
         self.pool.install(|| {
             if dt > 0.0 {
                 let (active, h0, material, pressure) = (
@@ -570,14 +575,19 @@ impl Solver {
                             span,
                             r,
                         );
-                        *eos_e = *e + span * rate;
-                        if !compatible {
-                            *e = *eos_e;
+                        if compatible {
+                            *eos_e = *e + span * rate;
+                        } else {
+                            *e += span * rate;
                         }
                     });
             }
-            let (active, density, energy, material) =
-                (&p.active, &p.density, &*eos_energy, &p.material);
+            let energy = if compatible {
+                &*eos_energy
+            } else {
+                &p.internal_energy
+            };
+            let (active, density, material) = (&p.active, &p.density, &p.material);
             p.stress
                 .par_iter_mut()
                 .zip(p.pressure.par_iter_mut())
@@ -689,13 +699,6 @@ impl Solver {
         self.kinetic_scratch.resize(n, 0.0);
         let p = &mut self.particles;
         let (mass, active) = (&p.mass, &p.active);
-        let internal: f64 = mass
-            .iter()
-            .zip(&p.internal_energy)
-            .zip(active)
-            .filter(|(_, a)| **a)
-            .map(|((m, e), _)| m * e)
-            .sum();
         let kinetic_scratch = &mut self.kinetic_scratch;
         self.pool.install(|| {
             p.velocity
@@ -736,6 +739,17 @@ impl Solver {
             self.times.integration -= work_s;
             booked
         } else {
+            // The kick leaves e alone here: this is eⁿ, the energy at the kinetic
+            // energy's time.
+            let p = &self.particles;
+            let internal = p
+                .mass
+                .iter()
+                .zip(&p.internal_energy)
+                .zip(&p.active)
+                .filter(|(_, a)| **a)
+                .map(|((m, e), _)| m * e)
+                .sum();
             (self.kinetic_scratch.iter().sum(), internal)
         };
         let energies = Energies {
