@@ -723,35 +723,34 @@ impl Solver {
                     let v_old = *v;
                     *v = add3(*v, dt_kick, *a);
                     *x = add3(*x, dt, *v);
-                    let vm = [
-                        0.5 * (v_old[0] + v[0]),
-                        0.5 * (v_old[1] + v[1]),
-                        0.5 * (v_old[2] + v[2]),
-                    ];
+                    // The compatible equation's balance pairs e^{n+½} with v^{n+½}.
+                    let vm = if compatible {
+                        *v
+                    } else {
+                        std::array::from_fn(|k| 0.5 * (v_old[k] + v[k]))
+                    };
                     *ke = 0.5 * mass[i] * (vm[0] * vm[0] + vm[1] * vm[1] + vm[2] * vm[2]);
                 });
         });
-        let (kinetic, internal) = if compatible {
+        let kinetic: f64 = self.kinetic_scratch.iter().sum();
+        if compatible {
             let work_clock = Instant::now();
-            let booked = self.book_kick_work(dt_kick);
+            self.book_kick_work(dt_kick);
             let work_s = work_clock.elapsed().as_secs_f64();
             self.times.forces += work_s;
             self.times.integration -= work_s;
-            booked
-        } else {
-            // The kick leaves e alone here: this is eⁿ, the energy at the kinetic
-            // energy's time.
-            let p = &self.particles;
-            let internal = p
-                .mass
-                .iter()
-                .zip(&p.internal_energy)
-                .zip(&p.active)
-                .filter(|(_, a)| **a)
-                .map(|((m, e), _)| m * e)
-                .sum();
-            (self.kinetic_scratch.iter().sum(), internal)
-        };
+        }
+        // eⁿ, which the kick left alone, or e^{n+½} as the compatible equation booked it:
+        // either way at the kinetic energy's time.
+        let p = &self.particles;
+        let internal: f64 = p
+            .mass
+            .iter()
+            .zip(&p.internal_energy)
+            .zip(&p.active)
+            .filter(|(_, a)| **a)
+            .map(|((m, e), _)| m * e)
+            .sum();
         let energies = Energies {
             time: self.time,
             kinetic,

@@ -38,10 +38,9 @@ impl Solver {
             .extend_from_slice(&self.particles.velocity);
     }
 
-    /// After the kick of `dt_kick` (s): books its work into the internal energy and
-    /// returns the kinetic energy ½ m |v^{n+½}|² of the free active particles and the
-    /// internal energy of all active ones (J), both at the half step.
-    pub(super) fn book_kick_work(&mut self, dt_kick: f64) -> (f64, f64) {
+    /// After the kick of `dt_kick` (s): books its work into the internal energy, which
+    /// then sits at the half step n + ½.
+    pub(super) fn book_kick_work(&mut self, dt_kick: f64) {
         let entries = &self.entries;
         let n_real = entries.n_real;
         let p = &mut self.particles;
@@ -83,19 +82,5 @@ impl Solver {
                 *e += dt_kick * power;
             }
         }
-        let coupling = &self.coupling;
-        let mut kinetic = 0.0;
-        let mut internal = 0.0;
-        for i in 0..p.len() {
-            if !p.active[i] {
-                continue;
-            }
-            internal += p.mass[i] * p.internal_energy[i];
-            if !coupling.is_prescribed(i) {
-                let v = p.velocity[i];
-                kinetic += 0.5 * p.mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-            }
-        }
-        (kinetic, internal)
     }
 }
