@@ -119,6 +119,9 @@ pub fn area(x: &[Vec3; 4]) -> f64 {
 pub struct FaceGrid {
     cell: f64,
     origin: Vec3,
+    /// A cell beyond the grid's far corner: a point past it is outside without a
+    /// division (most candidates are, in most grids).
+    beyond: Vec3,
     dims: [usize; 3],
     /// Start of each cell's faces in `faces`; one more entry than cells.
     starts: Vec<u32>,
@@ -130,6 +133,9 @@ pub struct FaceGrid {
 /// array that grows with the spread.
 const CELLS_PER_FACE: usize = 8;
 const MIN_CELLS: usize = 1 << 16;
+
+/// The first and last cell of a face's grown bounding box along each axis.
+type CellRange = ([usize; 3], [usize; 3]);
 
 impl FaceGrid {
     /// Buckets `faces` (corner positions) in cells of at least `margin` so that a
@@ -165,8 +171,8 @@ impl FaceGrid {
             }
             cell *= 2.0;
         };
-        let index =
-            |x: f64, k: usize| (((x - lo[k]) / cell).floor().max(0.0) as usize).min(dims[k] - 1);
+        // Truncation is the floor on [0, ∞); below, both give cell 0.
+        let index = |x: f64, k: usize| (((x - lo[k]) / cell).max(0.0) as usize).min(dims[k] - 1);
         let range = |f: &[Vec3; 4]| {
             let mut first = [usize::MAX; 3];
             let mut last = [0; 3];
@@ -185,9 +191,15 @@ impl FaceGrid {
                 })
             })
         };
+        let ranges: Vec<(usize, CellRange)> = faces
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| finite(f))
+            .map(|(i, f)| (i, range(f)))
+            .collect();
         let mut starts = vec![0_u32; dims[0] * dims[1] * dims[2] + 1];
-        for f in faces.iter().filter(|f| finite(f)) {
-            for c in cells_of(range(f)) {
+        for &(_, r) in &ranges {
+            for c in cells_of(r) {
                 starts[c + 1] += 1;
             }
         }
@@ -196,8 +208,8 @@ impl FaceGrid {
         }
         let mut fill = starts.clone();
         let mut bucketed = vec![0_u32; starts.last().copied().unwrap_or(0) as usize];
-        for (i, f) in faces.iter().enumerate().filter(|(_, f)| finite(f)) {
-            for c in cells_of(range(f)) {
+        for &(i, r) in &ranges {
+            for c in cells_of(r) {
                 bucketed[fill[c] as usize] = i as u32;
                 fill[c] += 1;
             }
@@ -205,6 +217,7 @@ impl FaceGrid {
         Self {
             cell,
             origin: lo,
+            beyond: [0, 1, 2].map(|k| lo[k] + (dims[k] + 1) as f64 * cell),
             dims,
             starts,
             faces: bucketed,
@@ -213,10 +226,15 @@ impl FaceGrid {
 
     /// Faces whose grown bounding box may contain `p`, ascending.
     pub fn near(&self, p: Vec3) -> &[u32] {
+        // NaN fails the comparisons too.
+        if !(0..3).all(|k| p[k] >= self.origin[k] && p[k] <= self.beyond[k]) {
+            return &[];
+        }
         let mut at = [0_usize; 3];
         for k in 0..3 {
-            let i = ((p[k] - self.origin[k]) / self.cell).floor();
-            // NaN fails both comparisons, so a non-finite point is near nothing.
+            let i = (p[k] - self.origin[k]) / self.cell;
+            // NaN fails both comparisons, so a non-finite point is near nothing. On
+            // [0, dims) the cast truncates to the floor, with no call to `floor`.
             if !(i >= 0.0 && i < self.dims[k] as f64) {
                 return &[];
             }

@@ -133,11 +133,12 @@ struct Coupling {
 }
 
 impl Coupling {
-    /// A hybrid particle that became candidate `id` (its part is in penalty contact):
-    /// a free particle of every contact interface, like the candidates of the set-up.
-    fn adopt(&mut self, particles: &mut ParticleSide, id: u64) {
+    /// A hybrid particle that became a candidate with the state of `record` (its part
+    /// is in penalty contact): a free particle of every contact interface, like the
+    /// candidates of the set-up.
+    fn adopt(&mut self, particles: &mut ParticleSide, record: &Record) {
         let index = particles.ids.len();
-        particles.ids.push(id);
+        particles.push(record);
         self.prescribed.push(false);
         for c in &mut self.contact {
             c.particles.push(index);
@@ -304,6 +305,40 @@ fn set_up(
     Ok(c)
 }
 
+/// The particles' `Advance` records (protocol version 7), in candidate order: every
+/// held slave with its prescribed velocity (`force` may add to it: the particles ignore
+/// it), every slave `freed` this step with its mass, and every other candidate that a
+/// force acts on. A candidate left out has no external force, so material that nothing
+/// touches costs the exchange nothing.
+fn particle_advance(
+    coupling: &Coupling,
+    ps: &ParticleSide,
+    ss: &StructureSide,
+    force: &[Vec3],
+    freed: &[usize],
+) -> Vec<Record> {
+    let mut velocity = BTreeMap::new();
+    for t in &coupling.tied {
+        velocity.extend(t.slave_velocities(&ss.velocity));
+    }
+    let mut sent: Vec<usize> = (0..force.len())
+        .filter(|&i| force[i].iter().any(|&f| f != 0.0))
+        .chain(velocity.keys().copied())
+        .chain(freed.iter().copied())
+        .collect();
+    sent.sort_unstable();
+    sent.dedup();
+    sent.into_iter()
+        .map(|i| Record {
+            id: ps.ids[i],
+            mass: if freed.contains(&i) { ps.mass[i] } else { 0.0 },
+            velocity: velocity.get(&i).copied().unwrap_or_default(),
+            force: force[i],
+            ..Record::default()
+        })
+        .collect()
+}
+
 fn check_role(p: &Partner, m: &Message, role: Role) -> Result<(), CouplerError> {
     let err = |message: String| CouplerError::Partner {
         partner: p.name.clone(),
@@ -460,8 +495,14 @@ pub fn run(
                 )));
             }
             restore_partners(particles, structure, r)?;
+            // Their state comes with the first report, which after a restore lists
+            // every candidate.
             for &id in &saved.adopted_candidates {
-                coupling.adopt(&mut ps, id);
+                let record = Record {
+                    id,
+                    ..Record::default()
+                };
+                coupling.adopt(&mut ps, &record);
             }
             run = CoupledRun {
                 step_wall_s: 0.0,
@@ -567,14 +608,22 @@ pub fn run(
                 ),
             });
         };
-        if pr.records.len() != ps.ids.len() || node_records.len() != ss.ids.len() {
+        if node_records.len() != ss.ids.len() {
             return Err(CouplerError::Setup(format!(
-                "step {step}: the reports carry {} particle and {} node records, the interface has {} and {}",
-                pr.records.len(),
+                "step {step}: the report carries {} node records, the interface has {}",
                 node_records.len(),
-                ps.ids.len(),
                 ss.ids.len()
             )));
+        }
+        if let Err(id) = ps.update(&pr.records) {
+            return Err(CouplerError::Partner {
+                partner: particles.name.clone(),
+                step,
+                message: format!(
+                    "its report names particle {id}, which is not a candidate after the \
+                     record before it (a report lists candidates in their interface order)"
+                ),
+            });
         }
         if !ss.flip(&flipped) {
             return Err(CouplerError::Partner {
@@ -595,7 +644,6 @@ pub fn run(
         for (c, range) in coupling.contact.iter_mut().zip(&coupling.contact_faces) {
             c.on_surface.copy_from_slice(&ss.on_surface[range.clone()]);
         }
-        ps.update(&pr.records);
         ss.update(node_records);
         // Tied slaves whose face went: their mass leaves the nodes, they go on free.
         let mut freed = Vec::new();
@@ -686,21 +734,7 @@ pub fn run(
             });
         };
         ss.update_kinematics(node_records);
-        let mut particle_records: Vec<Record> = (0..ps.ids.len())
-            .map(|i| Record {
-                id: ps.ids[i],
-                force: particle_force[i],
-                ..Record::default()
-            })
-            .collect();
-        for t in &coupling.tied {
-            for (i, v) in t.slave_velocities(&ss.velocity) {
-                particle_records[i].velocity = v;
-            }
-        }
-        for &i in &freed {
-            particle_records[i].mass = ps.mass[i];
-        }
+        let particle_records = particle_advance(&coupling, &ps, &ss, &particle_force, &freed);
         let mut advance = Message::new(MessageKind::Advance, step, particle_records);
         attach_particles(&mut advance, &new_particles);
         advance.header.time = time;
@@ -708,7 +742,7 @@ pub fn run(
         let pa = particles.request(advance, MessageKind::Advanced)?;
         run.converted += new_particles.len() as u64;
         for r in &pa.records {
-            coupling.adopt(&mut ps, r.id);
+            coupling.adopt(&mut ps, r);
             run.adopted_candidates.push(r.id);
         }
         let step_wall = step_clock.elapsed().as_secs_f64();

@@ -23,21 +23,45 @@ pub(crate) struct ParticleSide {
 impl ParticleSide {
     pub(crate) fn new(records: &[Record]) -> Self {
         let mut s = Self {
-            ids: records.iter().map(|r| r.id).collect(),
-            mass: Vec::new(),
-            position: Vec::new(),
-            velocity: Vec::new(),
-            force: Vec::new(),
+            ids: Vec::with_capacity(records.len()),
+            mass: Vec::with_capacity(records.len()),
+            position: Vec::with_capacity(records.len()),
+            velocity: Vec::with_capacity(records.len()),
+            force: Vec::with_capacity(records.len()),
         };
-        s.update(records);
+        for r in records {
+            s.push(r);
+        }
         s
     }
 
-    pub(crate) fn update(&mut self, records: &[Record]) {
-        self.mass = records.iter().map(|r| r.mass).collect();
-        self.position = records.iter().map(|r| r.position).collect();
-        self.velocity = records.iter().map(|r| r.velocity).collect();
-        self.force = records.iter().map(|r| r.force).collect();
+    /// A candidate after the others, with the state of `r`.
+    pub(crate) fn push(&mut self, r: &Record) {
+        self.ids.push(r.id);
+        self.mass.push(r.mass);
+        self.position.push(r.position);
+        self.velocity.push(r.velocity);
+        self.force.push(r.force);
+    }
+
+    /// Takes a `Report`'s records: some of the candidates, in their order, each
+    /// replacing its candidate's state; the others keep theirs (protocol version 7).
+    /// `Err` with the id of the first record that names no candidate after the record
+    /// before it.
+    pub(crate) fn update(&mut self, records: &[Record]) -> Result<(), u64> {
+        let mut next = 0;
+        for r in records {
+            let Some(k) = self.ids[next..].iter().position(|&id| id == r.id) else {
+                return Err(r.id);
+            };
+            let i = next + k;
+            self.mass[i] = r.mass;
+            self.position[i] = r.position;
+            self.velocity[i] = r.velocity;
+            self.force[i] = r.force;
+            next = i + 1;
+        }
+        Ok(())
     }
 
     pub(crate) fn inside(&self, b: &Aabb) -> Vec<usize> {
@@ -138,5 +162,40 @@ impl StructureSide {
     pub(crate) fn update_kinematics(&mut self, records: &[Record]) {
         self.position = records.iter().map(|r| r.position).collect();
         self.velocity = records.iter().map(|r| r.velocity).collect();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(id: u64, x: f64) -> Record {
+        Record {
+            id,
+            mass: 1.0,
+            position: [x, 0.0, 0.0],
+            ..Record::default()
+        }
+    }
+
+    #[test]
+    fn a_report_replaces_the_candidates_it_names_and_keeps_the_others() {
+        let mut side = ParticleSide::new(&[record(4, 0.0), record(7, 1.0), record(9, 2.0)]);
+        side.update(&[record(4, 0.5), record(9, 2.5)])
+            .expect("in order");
+        assert_eq!(
+            side.position.iter().map(|x| x[0]).collect::<Vec<_>>(),
+            [0.5, 1.0, 2.5]
+        );
+        side.update(&[]).expect("nothing changed");
+        assert_eq!(side.position[1][0], 1.0);
+        // Out of order, twice, or not a candidate: the record is named.
+        assert_eq!(side.update(&[record(9, 3.0), record(7, 3.0)]), Err(7));
+        assert_eq!(side.update(&[record(7, 3.0), record(7, 3.0)]), Err(7));
+        assert_eq!(side.update(&[record(5, 3.0)]), Err(5));
+        side.push(&record(11, 4.0));
+        side.update(&[record(11, 4.5)])
+            .expect("an adopted candidate");
+        assert_eq!((side.ids.len(), side.position[3][0]), (4, 4.5));
     }
 }

@@ -8,9 +8,11 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use hvi_coupler::coupled::{CoupledSummary, run_coupled};
-use hvi_coupler::launch::{LaunchSpec, Transport};
+use hvi_coupler::launch::{LaunchSpec, Player, Transport, build, players};
 use hvi_coupler::master::{MasterOptions, run};
 use hvi_coupler::partner::Partner;
+use hvi_protocol::serve::serve;
+use hvi_protocol::threads::{ThreadChannel, pair};
 use hvi_protocol::{Channel, Message, MessageKind, Role, TransportError};
 
 fn case(name: &str) -> PathBuf {
@@ -220,6 +222,78 @@ fn a_partner_of_another_protocol_version_is_refused_before_step_0() {
     .to_string();
     assert!(
         e.contains("old-solver") && e.contains("protocol version 99") && e.contains("step 0"),
+        "{e}"
+    );
+}
+
+/// The master's end of a link that hands it every `Report` with its records reversed.
+struct ReversedReports(ThreadChannel);
+
+impl Channel for ReversedReports {
+    fn partner(&self) -> &str {
+        self.0.partner()
+    }
+    fn send(&mut self, message: Message) -> Result<(), TransportError> {
+        self.0.send(message)
+    }
+    fn receive(&mut self, deadline: Duration) -> Result<Message, TransportError> {
+        let mut m = self.0.receive(deadline)?;
+        if m.header.kind == MessageKind::Report as u32 {
+            m.records.reverse();
+        }
+        Ok(m)
+    }
+}
+
+#[test]
+fn a_particle_report_out_of_the_interface_order_stops_the_run_naming_the_particle() {
+    let spec = spec("mock-wall", "coarse", &[]);
+    let loaded = hvi_case::load(&spec.case, spec.resolution.as_deref(), &spec.set).unwrap();
+    let (sph, wall) = players(&loaded).unwrap();
+    assert_eq!((sph, wall), (Player::Sph, Player::MockWall));
+    let d = Duration::from_secs(20);
+    let start = |player: Player| {
+        let (master_end, mut participant_end) = pair(player.name());
+        let mut participant = build(player, &loaded, 1, None).unwrap();
+        let thread = std::thread::spawn(move || {
+            // The master stops at the bad report and drops its ends: the loop then ends.
+            let _ = serve(participant.as_mut(), &mut participant_end, d);
+        });
+        (master_end, thread)
+    };
+    let (sph_end, sph_thread) = start(sph);
+    let (wall_end, wall_thread) = start(wall);
+    let mut particles = Partner::new(
+        sph.name(),
+        Role::Particles,
+        sph.folder(),
+        Box::new(ReversedReports(sph_end)),
+        d,
+    );
+    let mut structure = Partner::new(
+        wall.name(),
+        Role::Structure,
+        wall.folder(),
+        Box::new(wall_end),
+        d,
+    );
+    let e = run(
+        &loaded,
+        &mut particles,
+        &mut structure,
+        None,
+        &options(),
+        None,
+    )
+    .expect_err("a report out of order must stop the run")
+    .to_string();
+    drop((particles, structure));
+    sph_thread.join().unwrap();
+    wall_thread.join().unwrap();
+    assert!(
+        e.contains("sph-solver")
+            && e.contains("step 0")
+            && e.contains("not a candidate after the record before it"),
         "{e}"
     );
 }

@@ -9,8 +9,8 @@
 //! |---|---|
 //! | `Interface` | every candidate, ascending id: id, mass (kg), position x⁰ (m), velocity v^{−½} (m/s) |
 //! | `Couple` | the slaves: id (any other field is ignored) |
-//! | `Report` | every candidate, ascending id: id, mass, position xⁿ, velocity v^{n−½}, force m·aⁿ (N, its own SPH sum, no external force). A candidate the deactivation box removed keeps its record with mass, velocity and force zero at its last position. |
-//! | `Advance` | slaves: id, velocity v^{n+½} (prescribed); other candidates: id, force (N, external, this step only); a slave's record with mass > 0 releases it: a free candidate from this step on, with its force. Records of removed particles are ignored. |
+//! | `Report` | the candidates whose record changed in any bit since the last `Report` (every candidate in the first after `couple` or `restore`, and an adopted candidate in the first after its adoption), ascending id: id, mass, position xⁿ, velocity v^{n−½}, force m·aⁿ (N, its own SPH sum, no external force). A candidate the deactivation box removed keeps its record with mass, velocity and force zero at its last position. |
+//! | `Advance` | slaves: id, velocity v^{n+½} (prescribed); other candidates: id, force (N, external, this step only; a candidate left out has none); a slave's record with mass > 0 releases it: a free candidate from this step on, with its force. Records of removed particles are ignored. |
 //! | `Advanced` | none; after hybrid particles (see `advance_with`), those that became candidates: id, mass, position, velocity |
 //!
 //! Candidates are the particles of each tied interface's `sph_part` inside its `slaves`
@@ -90,6 +90,9 @@ pub struct SphParticipant {
     slave: Vec<bool>,
     /// Per candidate: its position when last seen active (m).
     last_position: Vec<[f64; 3]>,
+    /// Per candidate: the record it last reported; `None` until its first `Report`
+    /// after `couple`, `restore` or its adoption.
+    reported: Vec<Option<Record>>,
     /// Array index of each particle id (`GONE` when reordered away); valid from the last
     /// `prepare` (or `couple`) until the next `prepare` reorders.
     index: Vec<u32>,
@@ -225,6 +228,7 @@ impl SphParticipant {
             part_in_contact,
             slave: vec![false; candidates.len()],
             last_position: vec![[0.0; 3]; candidates.len()],
+            reported: vec![None; candidates.len()],
             candidates,
             index: Vec::new(),
             coupled: false,
@@ -256,6 +260,12 @@ impl SphParticipant {
     /// The model.
     pub fn solver(&self) -> &Solver {
         &self.solver
+    }
+
+    /// Every candidate's record now, in candidate order: what a `Report` that listed
+    /// them all would carry.
+    pub fn candidate_records(&self) -> Vec<Record> {
+        (0..self.candidates.len()).map(|c| self.record(c)).collect()
     }
 
     /// The candidate particle ids, ascending.
@@ -391,7 +401,7 @@ impl Participant for SphParticipant {
     /// Offers the candidates (the outputs open at the first `prepare`).
     fn initialise(&mut self) -> Result<InterfaceDescription, ParticipantError> {
         Ok(InterfaceDescription {
-            records: (0..self.candidates.len()).map(|c| self.record(c)).collect(),
+            records: self.candidate_records(),
             ..InterfaceDescription::default()
         })
     }
@@ -421,8 +431,8 @@ impl Participant for SphParticipant {
         Ok(())
     }
 
-    /// Neighbour search, stress update and SPH forces at tⁿ; the stable step and every
-    /// candidate's record (see the module table). The first opens the outputs, unless a
+    /// Neighbour search, stress update and SPH forces at tⁿ; the stable step and the
+    /// records of the candidates whose record changed (see the module table). The first opens the outputs, unless a
     /// `restore` continued them.
     fn prepare(&mut self) -> Result<Report, ParticipantError> {
         self.open_outputs().map_err(output_error)?;
@@ -433,9 +443,17 @@ impl Participant for SphParticipant {
             .solver
             .guarded_stable_dt()
             .map_err(|e| self.stopped(e))?;
+        let mut records = Vec::new();
+        for c in 0..self.candidates.len() {
+            let r = self.record(c);
+            if !self.reported[c].is_some_and(|last| last.same_bits(&r)) {
+                self.reported[c] = Some(r);
+                records.push(r);
+            }
+        }
         Ok(Report {
             dt,
-            records: (0..self.candidates.len()).map(|c| self.record(c)).collect(),
+            records,
             ..Report::default()
         })
     }
@@ -461,15 +479,18 @@ impl Participant for SphParticipant {
             )));
         }
         let mut loads = Vec::with_capacity(records.len());
-        for (k, r) in records.iter().enumerate() {
-            // The coupler sends one record per candidate in candidate order: look there
-            // first, search only when a record is elsewhere.
-            let c = match self.candidates.get(k) {
-                Some(&id) if u64::from(id) == r.id => k,
+        let mut next = 0;
+        for r in records {
+            // The coupler sends the records in candidate order: search after the last
+            // one first, everywhere only when a record is out of order.
+            let after = self.candidates.get(next..).unwrap_or_default();
+            let c = match u32::try_from(r.id).map(|id| after.binary_search(&id)) {
+                Ok(Ok(k)) => next + k,
                 _ => self
                     .candidate(r.id)
                     .ok_or_else(|| self.not_candidate(r.id, "Advance"))?,
             };
+            next = c + 1;
             if self.slave[c] && r.mass > 0.0 {
                 self.slave[c] = false;
                 if let Some(i) = self.active_index(self.candidates[c]) {
@@ -615,6 +636,7 @@ impl Participant for SphParticipant {
                 self.candidates.push(id);
                 self.slave.push(false);
                 self.last_position.push(a.position);
+                self.reported.push(None);
             }
         }
         self.refresh_index();

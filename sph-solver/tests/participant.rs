@@ -104,7 +104,8 @@ fn bottom_layer(p: &mut SphParticipant) -> Vec<Record> {
         .collect()
 }
 
-/// What the participant answered over some steps.
+/// What the participant answered over some steps: the stable steps, every candidate's
+/// record at each `prepare` (what the master holds after the report), the summaries.
 #[derive(Debug, Default, PartialEq)]
 struct Trace {
     dts: Vec<f64>,
@@ -126,9 +127,83 @@ fn force(id: u64, step: usize) -> [f64; 3] {
     }
 }
 
+/// The `Advance` records of `step` as the coupler sends them: every slave at
+/// `SLAVE_VELOCITY`, and the other candidates of `records` on which [`force`] acts;
+/// with `dense`, also those without a force.
+fn loads(records: &[Record], slaves: &[u64], step: usize, dense: bool) -> Vec<Record> {
+    records
+        .iter()
+        .filter_map(|r| {
+            if slaves.contains(&r.id) {
+                Some(Record {
+                    id: r.id,
+                    velocity: SLAVE_VELOCITY,
+                    ..Record::default()
+                })
+            } else {
+                let f = force(r.id, step);
+                (dense || f != [0.0; 3]).then_some(Record {
+                    id: r.id,
+                    force: f,
+                    ..Record::default()
+                })
+            }
+        })
+        .collect()
+}
+
+/// Checks a `Report` against every candidate's record now (`all`) and before the step
+/// (`before`, when known): it lists, in candidate order, exactly the records that
+/// changed in some bit.
+fn check_report(report: &[Record], all: &[Record], before: Option<&[Record]>) {
+    let changed: Vec<Record> = match before {
+        Some(b) => all
+            .iter()
+            .zip(b)
+            .filter(|(now, then)| !now.same_bits(then))
+            .map(|(now, _)| *now)
+            .collect(),
+        None => all.to_vec(),
+    };
+    assert_eq!(
+        report.len(),
+        changed.len(),
+        "the report lists the changed records"
+    );
+    assert!(report.iter().zip(&changed).all(|(a, b)| a.same_bits(b)));
+}
+
 /// `steps` steps at the participant's own stable dt times `dt_scale`, slaves prescribed
 /// at `SLAVE_VELOCITY`, external forces from [`force`] on the other candidates. `first`
-/// numbers the steps for the forces.
+/// numbers the steps for the forces. `before` is every candidate's record at the last
+/// report, when the participant has reported since its `couple` or `restore`.
+fn drive_from(
+    p: &mut SphParticipant,
+    slaves: &[u64],
+    first: usize,
+    steps: usize,
+    dt_scale: f64,
+    mut before: Option<Vec<Record>>,
+) -> Trace {
+    let mut trace = Trace::default();
+    for step in first..first + steps {
+        let report = p.prepare().expect("prepare");
+        let all = p.candidate_records();
+        check_report(&report.records, &all, before.as_deref());
+        let dt = dt_scale * report.dt;
+        let advanced = p
+            .advance(dt, &loads(&all, slaves, step, false))
+            .expect("advance");
+        assert!(advanced.records.is_empty());
+        trace.dts.push(dt);
+        trace.reports.push(all.clone());
+        trace.summaries.push(advanced.summary);
+        before = Some(all);
+    }
+    trace
+}
+
+/// [`drive_from`] a participant that has not reported since its `couple` or `restore`.
 fn drive(
     p: &mut SphParticipant,
     slaves: &[u64],
@@ -136,36 +211,7 @@ fn drive(
     steps: usize,
     dt_scale: f64,
 ) -> Trace {
-    let mut trace = Trace::default();
-    for step in first..first + steps {
-        let report = p.prepare().expect("prepare");
-        let dt = dt_scale * report.dt;
-        let records: Vec<Record> = report
-            .records
-            .iter()
-            .map(|r| {
-                if slaves.contains(&r.id) {
-                    Record {
-                        id: r.id,
-                        velocity: SLAVE_VELOCITY,
-                        ..Record::default()
-                    }
-                } else {
-                    Record {
-                        id: r.id,
-                        force: force(r.id, step),
-                        ..Record::default()
-                    }
-                }
-            })
-            .collect();
-        let advanced = p.advance(dt, &records).expect("advance");
-        assert!(advanced.records.is_empty());
-        trace.dts.push(dt);
-        trace.reports.push(report.records);
-        trace.summaries.push(advanced.summary);
-    }
-    trace
+    drive_from(p, slaves, first, steps, dt_scale, None)
 }
 
 #[test]
@@ -182,9 +228,9 @@ fn tied_slaves_move_exactly_at_the_prescribed_velocity() {
     p.couple(&couple).expect("couple");
     let slaves: Vec<u64> = couple.iter().map(|r| r.id).collect();
     let trace = drive(&mut p, &slaves, 0, 12, 0.8);
-    let last = p.prepare().expect("prepare");
+    p.prepare().expect("prepare");
     let mut reports = trace.reports.clone();
-    reports.push(last.records);
+    reports.push(p.candidate_records());
     for id in &slaves {
         let find = |records: &[Record]| *records.iter().find(|r| r.id == *id).expect("slave");
         let mut x = find(&reports[0]).position;
@@ -219,23 +265,20 @@ fn a_released_slave_rejoins_the_balances_and_moves_on_its_own() {
     let before = trace.summaries[2];
     let freed = slaves[0];
     let report = p.prepare().expect("prepare");
-    let mass = report
-        .records
+    let all = p.candidate_records();
+    check_report(
+        &report.records,
+        &all,
+        trace.reports.last().map(Vec::as_slice),
+    );
+    let mass = all.iter().find(|r| r.id == freed).expect("slave").mass;
+    let records: Vec<Record> = all
         .iter()
-        .find(|r| r.id == freed)
-        .expect("slave")
-        .mass;
-    let records: Vec<Record> = report
-        .records
-        .iter()
+        .filter(|r| slaves.contains(&r.id))
         .map(|r| Record {
             id: r.id,
             mass: if r.id == freed { mass } else { 0.0 },
-            velocity: if slaves.contains(&r.id) {
-                SLAVE_VELOCITY
-            } else {
-                [0.0; 3]
-            },
+            velocity: SLAVE_VELOCITY,
             ..Record::default()
         })
         .collect();
@@ -252,15 +295,10 @@ fn a_released_slave_rejoins_the_balances_and_moves_on_its_own() {
     );
     assert_eq!(after.active, before.active);
     // The others follow their prescription; it kicks with its own SPH force.
-    drive(&mut p, &slaves[1..], 4, 2, 0.8);
-    let last = p.prepare().expect("prepare");
-    let velocity = |id: u64| {
-        last.records
-            .iter()
-            .find(|r| r.id == id)
-            .expect("id")
-            .velocity
-    };
+    drive_from(&mut p, &slaves[1..], 4, 2, 0.8, Some(all));
+    p.prepare().expect("prepare");
+    let last = p.candidate_records();
+    let velocity = |id: u64| last.iter().find(|r| r.id == id).expect("id").velocity;
     assert_eq!(velocity(slaves[1]), SLAVE_VELOCITY);
     assert_ne!(velocity(freed), SLAVE_VELOCITY);
 }
@@ -316,12 +354,12 @@ fn restore_then_advance_repeats_bitwise() {
     let couple = bottom_layer(&mut p);
     p.couple(&couple).expect("couple");
     let slaves: Vec<u64> = couple.iter().map(|r| r.id).collect();
-    drive(&mut p, &slaves, 0, 4, 0.8);
+    let start = drive(&mut p, &slaves, 0, 4, 0.8);
     // At step 4 the next prepare reorders the particles (every second step) by the cell
     // order of the step before, which the checkpoint must therefore keep.
     p.checkpoint(&dir).expect("checkpoint");
     assert!(dir.join("checkpoint.bin").is_file());
-    let first = drive(&mut p, &slaves, 4, 5, 0.8);
+    let first = drive_from(&mut p, &slaves, 4, 5, 0.8, start.reports.last().cloned());
     p.restore(&dir).expect("restore");
     let second = drive(&mut p, &slaves, 4, 5, 0.8);
     assert_eq!(first, second);
@@ -368,7 +406,8 @@ fn couple_with_an_unknown_id_names_it() {
 }
 
 #[test]
-fn advance_records_in_any_order_give_the_same_step_and_an_unknown_id_is_named() {
+fn advance_records_in_any_order_or_with_their_zero_forces_give_the_same_step_and_an_unknown_id_is_named()
+ {
     let c = case("order", PENALTY);
     let fresh = || {
         let mut p = SphParticipant::new(&c, 1, None).expect("participant");
@@ -376,29 +415,33 @@ fn advance_records_in_any_order_give_the_same_step_and_an_unknown_id_is_named() 
         p.couple(&[]).expect("couple");
         p
     };
-    let (mut ordered, mut reversed) = (fresh(), fresh());
+    let (mut sparse, mut dense_reversed) = (fresh(), fresh());
+    let same = |a: &[Record], b: &[Record]| {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.same_bits(y))
+    };
     for step in 0..3 {
-        let report = ordered.prepare().expect("prepare");
-        assert_eq!(report, reversed.prepare().expect("prepare"));
-        let records: Vec<Record> = report
-            .records
-            .iter()
-            .map(|r| Record {
-                id: r.id,
-                force: force(r.id, step),
-                ..Record::default()
-            })
-            .collect();
+        let report = sparse.prepare().expect("prepare");
+        let other = dense_reversed.prepare().expect("prepare");
+        assert!(same(&report.records, &other.records) && report.dt == other.dt);
+        let all = sparse.candidate_records();
+        let records = loads(&all, &[], step, false);
+        let mut dense = loads(&all, &[], step, true);
+        assert!(
+            records.len() < dense.len(),
+            "forces on every fifth particle only"
+        );
+        dense.reverse();
         let dt = 0.9 * report.dt;
-        let a = ordered.advance(dt, &records).expect("advance").summary;
-        let backwards: Vec<Record> = records.iter().rev().copied().collect();
-        let b = reversed.advance(dt, &backwards).expect("advance").summary;
+        let a = sparse.advance(dt, &records).expect("advance").summary;
+        let b = dense_reversed.advance(dt, &dense).expect("advance").summary;
         assert_eq!(a, b, "step {step}");
     }
-    assert_eq!(
-        ordered.prepare().expect("prepare"),
-        reversed.prepare().expect("prepare")
-    );
+    sparse.prepare().expect("prepare");
+    dense_reversed.prepare().expect("prepare");
+    assert!(same(
+        &sparse.candidate_records(),
+        &dense_reversed.candidate_records()
+    ));
     let mut p = fresh();
     p.prepare().expect("prepare");
     let e = p
@@ -415,6 +458,69 @@ fn advance_records_in_any_order_give_the_same_step_and_an_unknown_id_is_named() 
         e.contains("particle 999999 ") && e.contains("Advance"),
         "{e}"
     );
+}
+
+/// A second block, at rest 6 mm beside the first: far beyond the kernel's reach.
+const AT_REST: &str = r#"
+[[parts]]
+name = "at-rest"
+material = "Al6061-T6"
+shape = { box = { min = [10.0e-3, 0.0, 0.0], max = [12.0e-3, 2.0e-3, 2.0e-3] } }
+"#;
+
+#[test]
+fn material_at_rest_is_reported_once_until_something_reaches_it() {
+    let c = case("at-rest", &format!("{PENALTY}{AT_REST}"));
+    let mut p = SphParticipant::new(&c, 1, None).expect("participant");
+    let interface = p.initialise().expect("initialise");
+    p.couple(&[]).expect("couple");
+    let at_rest: Vec<u64> = interface
+        .records
+        .iter()
+        .filter(|r| r.position[0] > 9e-3)
+        .map(|r| r.id)
+        .collect();
+    assert_eq!(at_rest.len(), 64, "a 4 × 4 × 4 block");
+    let pushed = at_rest[0];
+    let mut before: Option<Vec<Record>> = None;
+    let mut listed = Vec::new();
+    for step in 0..8 {
+        let report = p.prepare().expect("prepare");
+        let all = p.candidate_records();
+        check_report(&report.records, &all, before.as_deref());
+        listed.push(
+            report
+                .records
+                .iter()
+                .filter(|r| at_rest.contains(&r.id))
+                .count(),
+        );
+        // No forces, then from step 4 on a push on one particle of the resting block.
+        let records: Vec<Record> = if step >= 4 {
+            vec![Record {
+                id: pushed,
+                force: [1.0, 0.0, 0.0],
+                ..Record::default()
+            }]
+        } else {
+            Vec::new()
+        };
+        p.advance(0.8 * report.dt, &records).expect("advance");
+        before = Some(all);
+    }
+    assert_eq!(listed[0], 64, "the first report lists every candidate");
+    assert_eq!(&listed[1..5], [0; 4], "nothing reaches the resting block");
+    assert!(
+        listed[5..].iter().all(|&n| n > 1),
+        "the pushed particle and the neighbours it pushes: {listed:?}"
+    );
+    // A restored participant lists every candidate in its first report.
+    let dir = temp_dir("at-rest-checkpoint");
+    p.checkpoint(&dir).expect("checkpoint");
+    p.restore(&dir).expect("restore");
+    let report = p.prepare().expect("prepare");
+    check_report(&report.records, &p.candidate_records(), None);
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
@@ -535,11 +641,11 @@ fn outputs_continue_bitwise_after_a_restore_elsewhere_and_in_place() {
     assert!(expected.iter().filter(|(n, _)| n.ends_with(".vtp")).count() >= 3);
     // Checkpoint at step 4, then go on to step 7 and stop without finalising.
     let mut p = gauged(&c, &first);
-    drive(&mut p, &[], 0, 4, 1.0);
+    let start = drive(&mut p, &[], 0, 4, 1.0);
     p.checkpoint(&first).expect("checkpoint");
     let e = p.checkpoint(&second).expect_err("another folder");
     assert!(e.to_string().contains("not the output folder"), "{e}");
-    drive(&mut p, &[], 4, 3, 1.0);
+    drive_from(&mut p, &[], 4, 3, 1.0, start.reports.last().cloned());
     drop(p);
     // Into another folder: the files up to the checkpoint are copied from `first`.
     let mut q = gauged(&c, &second);

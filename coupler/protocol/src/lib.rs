@@ -43,8 +43,11 @@ use iceoryx2::prelude::ZeroCopySend;
 /// carry the particles of the hybrid zone ([`Header::particles`], [`NewParticle`]).
 /// Version 5: the structure's `Interface` names its latent faces and its `Report` the
 /// faces whose state changed ([`Header::face_states`]). Version 6: `Advance` releases
-/// tied slaves through the records' `mass` (see [`Record`]).
-pub const PROTOCOL_VERSION: u32 = 6;
+/// tied slaves through the records' `mass` (see [`Record`]). Version 7: the particles'
+/// `Report` lists only the candidates whose record changed, and their `Advance` only the
+/// slaves and the candidates with a force (see [`Record`]): material that nothing has
+/// reached costs the exchange nothing.
+pub const PROTOCOL_VERSION: u32 = 7;
 
 /// Bytes of free text in a header (error messages, partner names, checkpoint folders).
 pub const TEXT_LEN: usize = 512;
@@ -232,8 +235,8 @@ impl Header {
 /// |---|---|---|
 /// | `Interface` | candidate particles: id, mass, position, velocity | nodes: id, mass, position, velocity; then 4 records per face (corner node ids in `id`, counter-clockwise seen from outside); then one record per face group (`id` = its face count); then one record per latent face (`id` = face index) |
 /// | `Couple` | slave (prescribed) particles: id | nodes with added mass: id, mass |
-/// | `Report` | id, mass, position, velocity (v^{n−½}), force (its own SPH sum at tⁿ) | id, mass (own plus added), position, velocity; then one record per face not in its start state (`id` = face index) |
-/// | `Advance` | id, velocity (prescribed, slaves), force (external, others); mass > 0 (its own): a slave released from this step on, a free particle with a force like the others | id, force (external); mass: added mass taken off the node from this step on (kg, ≥ 0; the released slaves' shares) |
+/// | `Report` | the candidates whose record differs in any bit from the one they last reported (every candidate in the first `Report` after `Couple` or `Restore`), in their `Interface` order: id, mass, position, velocity (v^{n−½}), force (its own SPH sum at tⁿ); a candidate left out keeps its last record | id, mass (own plus added), position, velocity; then one record per face not in its start state (`id` = face index) |
+/// | `Advance` | every held slave: id, velocity (prescribed); the other candidates with a nonzero force: id, force (external); mass > 0 (its own): a slave released from this step on, a free particle with a force like the others; a candidate left out has no external force this step | id, force (external); mass: added mass taken off the node from this step on (kg, ≥ 0; the released slaves' shares) |
 /// | `Advanced` | none | id, position (x^{n+1}), velocity (v^{n+½}) |
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
@@ -243,6 +246,20 @@ pub struct Record {
     pub position: [f64; 3],
     pub velocity: [f64; 3],
     pub force: [f64; 3],
+}
+
+impl Record {
+    /// Whether `other` holds the same bits in every field: unlike `==`, +0 and −0 differ
+    /// and a NaN equals itself, so a `Report` that leaves out the unchanged records
+    /// leaves the master exactly the state a full one would.
+    pub fn same_bits(&self, other: &Record) -> bool {
+        let same = |a: &[f64; 3], b: &[f64; 3]| (0..3).all(|k| a[k].to_bits() == b[k].to_bits());
+        self.id == other.id
+            && same(&self.position, &other.position)
+            && same(&self.velocity, &other.velocity)
+            && same(&self.force, &other.force)
+            && self.mass.to_bits() == other.mass.to_bits()
+    }
 }
 
 /// Why a text does not fit a header.
@@ -668,5 +685,22 @@ mod tests {
         assert_eq!((records, flipped), (r.records.as_slice(), r.flipped_faces));
         let plain = Report::default().into_message(0);
         assert_eq!(split_face_states(&plain), Some((&[][..], Vec::new())));
+    }
+
+    #[test]
+    fn records_are_the_same_only_bit_for_bit() {
+        let a = node(3);
+        assert!(a.same_bits(&a));
+        let mut b = a;
+        b.force[2] = -0.0;
+        assert!(a == b && !a.same_bits(&b), "-0 is another record");
+        b.force[2] = 1e-300;
+        assert!(!a.same_bits(&b));
+        let nan = Record {
+            velocity: [f64::NAN; 3],
+            ..a
+        };
+        assert!(nan != nan && nan.same_bits(&nan), "a NaN is unchanged");
+        assert!(!a.same_bits(&node(4)), "another id");
     }
 }

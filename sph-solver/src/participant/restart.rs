@@ -164,6 +164,9 @@ impl SphParticipant {
         self.candidates = c.candidates;
         self.slave = c.slave;
         self.last_position = c.last_position;
+        // The master of a restarted run knows the candidates only as the interface
+        // described them: the first report lists them all.
+        self.reported = vec![None; n];
         self.coupled = c.coupled;
         self.measurement = c.measurement;
         if let Some(d) = self.measurement.as_mut() {
