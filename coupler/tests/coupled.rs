@@ -191,35 +191,41 @@ impl Channel for OtherVersion {
     }
 }
 
-#[test]
-fn a_partner_of_another_protocol_version_is_refused_before_step_0() {
-    let spec = spec("mock-wall", "coarse", &[]);
-    let loaded = hvi_case::load(&spec.case, spec.resolution.as_deref(), &spec.set).unwrap();
-    let d = Duration::from_secs(5);
-    let mut particles = Partner::new(
-        "old-solver",
-        Role::Particles,
-        "sph",
-        Box::new(OtherVersion),
-        d,
-    );
-    let mut structure = Partner::new(
-        "old-wall",
-        Role::Structure,
-        "mock",
-        Box::new(OtherVersion),
-        d,
-    );
-    let e = run(
-        &loaded,
+/// The error that stops a run of `loaded` between a particles partner and a structure
+/// partner, each (name, folder, channel); `why` says what the run must refuse.
+fn refused(
+    loaded: &hvi_case::LoadedCase,
+    particles: (&str, &str, Box<dyn Channel>),
+    structure: (&str, &str, Box<dyn Channel>),
+    why: &str,
+) -> String {
+    let d = Duration::from_secs(20);
+    let (name, folder, channel) = particles;
+    let mut particles = Partner::new(name, Role::Particles, folder, channel, d);
+    let (name, folder, channel) = structure;
+    let mut structure = Partner::new(name, Role::Structure, folder, channel, d);
+    run(
+        loaded,
         &mut particles,
         &mut structure,
         None,
         &options(),
         None,
     )
-    .expect_err("version 99 must be refused")
-    .to_string();
+    .expect_err(why)
+    .to_string()
+}
+
+#[test]
+fn a_partner_of_another_protocol_version_is_refused_before_step_0() {
+    let spec = spec("mock-wall", "coarse", &[]);
+    let loaded = hvi_case::load(&spec.case, spec.resolution.as_deref(), &spec.set).unwrap();
+    let e = refused(
+        &loaded,
+        ("old-solver", "sph", Box::new(OtherVersion)),
+        ("old-wall", "mock", Box::new(OtherVersion)),
+        "version 99 must be refused",
+    );
     assert!(
         e.contains("old-solver") && e.contains("protocol version 99") && e.contains("step 0"),
         "{e}"
@@ -263,31 +269,12 @@ fn a_particle_report_out_of_the_interface_order_stops_the_run_naming_the_particl
     };
     let (sph_end, sph_thread) = start(sph);
     let (wall_end, wall_thread) = start(wall);
-    let mut particles = Partner::new(
-        sph.name(),
-        Role::Particles,
-        sph.folder(),
-        Box::new(ReversedReports(sph_end)),
-        d,
-    );
-    let mut structure = Partner::new(
-        wall.name(),
-        Role::Structure,
-        wall.folder(),
-        Box::new(wall_end),
-        d,
-    );
-    let e = run(
+    let e = refused(
         &loaded,
-        &mut particles,
-        &mut structure,
-        None,
-        &options(),
-        None,
-    )
-    .expect_err("a report out of order must stop the run")
-    .to_string();
-    drop((particles, structure));
+        (sph.name(), sph.folder(), Box::new(ReversedReports(sph_end))),
+        (wall.name(), wall.folder(), Box::new(wall_end)),
+        "a report out of order must stop the run",
+    );
     sph_thread.join().unwrap();
     wall_thread.join().unwrap();
     assert!(
