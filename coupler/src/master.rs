@@ -305,40 +305,6 @@ fn set_up(
     Ok(c)
 }
 
-/// The particles' `Advance` records (protocol version 7), in candidate order: every
-/// held slave with its prescribed velocity (`force` may add to it: the particles ignore
-/// it), every slave `freed` this step with its mass, and every other candidate that a
-/// force acts on. A candidate left out has no external force, so material that nothing
-/// touches costs the exchange nothing.
-fn particle_advance(
-    coupling: &Coupling,
-    ps: &ParticleSide,
-    ss: &StructureSide,
-    force: &[Vec3],
-    freed: &[usize],
-) -> Vec<Record> {
-    let mut velocity = BTreeMap::new();
-    for t in &coupling.tied {
-        velocity.extend(t.slave_velocities(&ss.velocity));
-    }
-    let mut sent: Vec<usize> = (0..force.len())
-        .filter(|&i| force[i].iter().any(|&f| f != 0.0))
-        .chain(velocity.keys().copied())
-        .chain(freed.iter().copied())
-        .collect();
-    sent.sort_unstable();
-    sent.dedup();
-    sent.into_iter()
-        .map(|i| Record {
-            id: ps.ids[i],
-            mass: if freed.contains(&i) { ps.mass[i] } else { 0.0 },
-            velocity: velocity.get(&i).copied().unwrap_or_default(),
-            force: force[i],
-            ..Record::default()
-        })
-        .collect()
-}
-
 fn check_role(p: &Partner, m: &Message, role: Role) -> Result<(), CouplerError> {
     let err = |message: String| CouplerError::Partner {
         partner: p.name.clone(),
@@ -734,7 +700,11 @@ pub fn run(
             });
         };
         ss.update_kinematics(node_records);
-        let particle_records = particle_advance(&coupling, &ps, &ss, &particle_force, &freed);
+        let mut slave_velocity = BTreeMap::new();
+        for t in &coupling.tied {
+            slave_velocity.extend(t.slave_velocities(&ss.velocity));
+        }
+        let particle_records = ps.advance_records(&slave_velocity, &particle_force, &freed);
         let mut advance = Message::new(MessageKind::Advance, step, particle_records);
         attach_particles(&mut advance, &new_particles);
         advance.header.time = time;

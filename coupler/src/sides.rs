@@ -1,7 +1,7 @@
 //! The two sides of the interface as the master sees them: the particle candidates'
 //! and the structure's node arrays, updated from each report, and the structure's face
 //! groups and surface.
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::ops::Range;
 
 use hvi_case::Aabb;
@@ -62,6 +62,40 @@ impl ParticleSide {
             next = i + 1;
         }
         Ok(())
+    }
+
+    /// The particles' `Advance` records (protocol version 7), in candidate order: every
+    /// held slave (`slave_velocity`, by candidate index) with its prescribed velocity
+    /// (`force` may add to it: the particles ignore it), every slave `freed` this step
+    /// with its mass, and every other candidate that a force acts on. A candidate left
+    /// out has no external force, so material that nothing touches costs the exchange
+    /// nothing.
+    pub(crate) fn advance_records(
+        &self,
+        slave_velocity: &BTreeMap<usize, Vec3>,
+        force: &[Vec3],
+        freed: &[usize],
+    ) -> Vec<Record> {
+        let mut sent: Vec<usize> = (0..force.len())
+            .filter(|&i| force[i].iter().any(|&f| f != 0.0))
+            .chain(slave_velocity.keys().copied())
+            .chain(freed.iter().copied())
+            .collect();
+        sent.sort_unstable();
+        sent.dedup();
+        sent.into_iter()
+            .map(|i| Record {
+                id: self.ids[i],
+                mass: if freed.contains(&i) {
+                    self.mass[i]
+                } else {
+                    0.0
+                },
+                velocity: slave_velocity.get(&i).copied().unwrap_or_default(),
+                force: force[i],
+                ..Record::default()
+            })
+            .collect()
     }
 
     pub(crate) fn inside(&self, b: &Aabb) -> Vec<usize> {
@@ -197,5 +231,32 @@ mod tests {
         side.update(&[record(11, 4.5)])
             .expect("an adopted candidate");
         assert_eq!((side.ids.len(), side.position[3][0]), (4, 4.5));
+    }
+
+    #[test]
+    fn an_advance_lists_the_slaves_the_freed_and_the_forced_in_candidate_order() {
+        let side = ParticleSide::new(&[
+            record(4, 0.0),
+            record(7, 1.0),
+            record(9, 2.0),
+            record(12, 3.0),
+        ]);
+        let slaves = BTreeMap::from([(3, [0.0, 0.0, 5.0])]);
+        // Candidate 0 was freed this step and is pushed, candidate 1 has no force,
+        // candidate 2 has one.
+        let force = [[0.0, 0.0, -2.0], [0.0; 3], [0.5, 0.0, 0.0], [0.0; 3]];
+        let records = side.advance_records(&slaves, &force, &[0]);
+        let ids: Vec<u64> = records.iter().map(|r| r.id).collect();
+        assert_eq!(ids, [4, 9, 12]);
+        assert_eq!((records[0].mass, records[0].force), (1.0, [0.0, 0.0, -2.0]));
+        assert_eq!((records[1].mass, records[1].force), (0.0, [0.5, 0.0, 0.0]));
+        assert_eq!(
+            (records[2].mass, records[2].velocity),
+            (0.0, [0.0, 0.0, 5.0])
+        );
+        assert!(
+            side.advance_records(&BTreeMap::new(), &[[0.0; 3]; 4], &[])
+                .is_empty()
+        );
     }
 }

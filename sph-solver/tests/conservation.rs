@@ -83,7 +83,15 @@ fn one_and_two_threads_are_bitwise_identical() {
         };
         let bodies = impact_bodies(5000.0);
         let particles = common::particles_of("Al6061-T6", &bodies, dx, &settings, &planes);
-        let mut s = common::solver_of(particles, "Al6061-T6", settings, &planes, None, threads);
+        let mut s = common::solver_of(
+            particles,
+            "Al6061-T6",
+            common::library()["Al6061-T6"].clone(),
+            settings,
+            &planes,
+            None,
+            threads,
+        );
         for _ in 0..40 {
             s.step(f64::INFINITY).expect("step");
         }
@@ -208,10 +216,10 @@ fn impact_energy_error_of(
     };
     let bodies = impact_bodies(v);
     let particles = common::particles_of("Al6061-T6", &bodies, dx, &settings, symmetry);
-    let mut s = common::solver_with(
+    let mut s = common::solver_of(
         particles,
-        material,
         "Al6061-T6",
+        material,
         settings,
         symmetry,
         None,

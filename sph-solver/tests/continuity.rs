@@ -5,7 +5,7 @@
 //! material point, ρ̇/ρ = −∇·v = −3ε for v = ε (x − x_c), whatever the density.
 mod common;
 
-use common::{Body, cube, particles_of, solver_of};
+use common::{Body, cube, library, particles_of, solver_of};
 use hvi_case::{Continuity, SphSettings};
 
 const DX: f64 = 0.4e-3;
@@ -62,7 +62,8 @@ fn dilatation_over_rate(
     }
     particles.part[probe] = 1;
     let rho_start = particles.density[probe];
-    let mut s = solver_of(particles, "Al2024-T3", settings, &[], None, 1);
+    let material = library()["Al2024-T3"].clone();
+    let mut s = solver_of(particles, "Al2024-T3", material, settings, &[], None, 1);
     // The first step has no Δt^{n−½}: the density first moves in the second prepare.
     s.advance(DT).expect("step");
     s.prepare();

@@ -37,9 +37,11 @@ pub fn solver(
         ..SphSettings::default()
     };
     let particles = particles_of(material, bodies, dx, &settings, symmetry);
+    let m = library()[material].clone();
     solver_of(
         particles,
         material,
+        m,
         settings,
         symmetry,
         deactivation,
@@ -75,32 +77,12 @@ pub fn particles_of(
     particles
 }
 
-/// A solver over `particles` of one material; part i is named `body{i}`.
+/// A solver over `particles` of `material` (a library entry or a variant of one), named
+/// `name`; part i is named `body{i}`.
 pub fn solver_of(
     particles: Particles,
-    material: &str,
-    settings: SphSettings,
-    symmetry: &[SymmetryPlane],
-    deactivation: Option<Aabb>,
-    threads: usize,
-) -> Solver {
-    let m = library()[material].clone();
-    solver_with(
-        particles,
-        m,
-        material,
-        settings,
-        symmetry,
-        deactivation,
-        threads,
-    )
-}
-
-/// [`solver_of`] with a variant `material` of the library's `name`.
-pub fn solver_with(
-    particles: Particles,
-    material: Material,
     name: &str,
+    material: Material,
     settings: SphSettings,
     symmetry: &[SymmetryPlane],
     deactivation: Option<Aabb>,
