@@ -116,16 +116,166 @@ pub fn to_matrix(s: &Sym3) -> [[f64; 3]; 3] {
 /// ```
 #[inline]
 pub fn largest_eigenvalue(s: &Sym3) -> f64 {
+    match lode_form(s) {
+        LodeForm::Isotropic(mean) => mean,
+        LodeForm::Spread {
+            mean,
+            radius,
+            theta,
+        } => mean + radius * theta.cos(),
+    }
+}
+
+/// Eigenvalues (largest first) and unit eigenvectors of a symmetric tensor.
+///
+/// The eigenvalue that lies apart from the other two (λ₁ for θ ≤ π/6 in
+/// [`largest_eigenvalue`]'s Lode form, λ₃ above) comes from the trigonometric solution,
+/// where it is accurate to the rounding of the largest component, and its eigenvector
+/// from the cross products of the rows of `s − λI` ([`eigenvector`]). The other two are
+/// those of the 2 × 2 restriction of `s` to the plane normal to it, by one Jacobi
+/// rotation: the trigonometric solution alone would split a repeated pair by about
+/// √ε times the spread, and this way a repeated pair stays repeated to rounding.
+pub fn principal_axes(s: &Sym3) -> ([f64; 3], [[f64; 3]; 3]) {
+    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let (mean, radius, theta) = match lode_form(s) {
+        LodeForm::Isotropic(mean) => return ([mean; 3], identity),
+        LodeForm::Spread {
+            mean,
+            radius,
+            theta,
+        } => (mean, radius, theta),
+    };
+    let largest_apart = theta <= std::f64::consts::FRAC_PI_6;
+    let angle = if largest_apart {
+        theta
+    } else {
+        theta + 2.0 * std::f64::consts::FRAC_PI_3
+    };
+    let apart = mean + radius * angle.cos();
+    let Some(e) = eigenvector(s, apart) else {
+        // `s − λI` of rank below 2: the spread is lost in the rounding of the mean.
+        return ([mean; 3], identity);
+    };
+    // An orthonormal pair (u, v) normal to e, from the axis least aligned with e.
+    let k = (0..3)
+        .min_by(|&a, &b| e[a].abs().total_cmp(&e[b].abs()))
+        .unwrap_or(0);
+    let u = normalised(cross(e, identity[k]));
+    let v = cross(e, u);
+    let a = to_matrix(s);
+    let quadratic = |x: [f64; 3], y: [f64; 3]| -> f64 {
+        (0..3)
+            .map(|i| x[i] * (0..3).map(|j| a[i][j] * y[j]).sum::<f64>())
+            .sum()
+    };
+    let (suu, suv, svv) = (quadratic(u, u), quadratic(u, v), quadratic(v, v));
+    let phi = 0.5 * (2.0 * suv).atan2(suu - svv);
+    let (sin, cos) = phi.sin_cos();
+    let p: [f64; 3] = std::array::from_fn(|i| cos * u[i] + sin * v[i]);
+    let q: [f64; 3] = std::array::from_fn(|i| cos * v[i] - sin * u[i]);
+    let centre = 0.5 * (suu + svv);
+    let half = (0.5 * (suu - svv)).hypot(suv);
+    if largest_apart {
+        ([apart, centre + half, centre - half], [e, p, q])
+    } else {
+        ([centre + half, centre - half, apart], [p, q, e])
+    }
+}
+
+/// The tensile part of a symmetric tensor, `s⁺ = Σ_{λₐ > 0} λₐ eₐ ⊗ eₐ` over its
+/// eigenvalues λₐ and unit eigenvectors eₐ ([`principal_axes`]): the tensile principal
+/// stresses that Monaghan's artificial stress opposes. A tensor with no tensile
+/// eigenvalue gives 0 and one with three gives itself, without the eigenvectors.
+pub fn tension_part(s: &Sym3) -> Sym3 {
+    if let LodeForm::Spread {
+        mean,
+        radius,
+        theta,
+    } = lode_form(s)
+    {
+        if mean + radius * theta.cos() <= 0.0 {
+            return [0.0; 6];
+        }
+        if mean + radius * (theta + 2.0 * std::f64::consts::FRAC_PI_3).cos() > 0.0 {
+            return *s;
+        }
+    } else {
+        return if trace(s) > 0.0 { *s } else { [0.0; 6] };
+    }
+    let (values, axes) = principal_axes(s);
+    let mut t = [0.0; 6];
+    for (&l, e) in values.iter().zip(&axes) {
+        if l > 0.0 {
+            t[0] += l * e[0] * e[0];
+            t[1] += l * e[1] * e[1];
+            t[2] += l * e[2] * e[2];
+            t[3] += l * e[0] * e[1];
+            t[4] += l * e[1] * e[2];
+            t[5] += l * e[2] * e[0];
+        }
+    }
+    t
+}
+
+fn cross(u: [f64; 3], v: [f64; 3]) -> [f64; 3] {
+    [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ]
+}
+
+fn normalised(u: [f64; 3]) -> [f64; 3] {
+    let n = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+    u.map(|c| c / n)
+}
+
+/// A unit eigenvector of `s` for its simple eigenvalue `lambda`: the rows of `s − λI` span
+/// the plane normal to it, so the largest of their three cross products points along
+/// it (the rows are scaled to a largest component of 1 first, against overflow). `None`
+/// when `s − λI` has rank below 2.
+fn eigenvector(s: &Sym3, lambda: f64) -> Option<[f64; 3]> {
+    let mut a = to_matrix(s);
+    for (k, row) in a.iter_mut().enumerate() {
+        row[k] -= lambda;
+    }
+    let largest = a.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    if !(largest > 0.0 && largest.is_finite()) {
+        return None;
+    }
+    for x in a.iter_mut().flatten() {
+        *x /= largest;
+    }
+    let norm2 = |c: &[f64; 3]| c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    let best = [cross(a[0], a[1]), cross(a[0], a[2]), cross(a[1], a[2])]
+        .into_iter()
+        .max_by(|x, y| norm2(x).total_cmp(&norm2(y)))?;
+    (norm2(&best) > 0.0).then(|| normalised(best))
+}
+
+/// A symmetric tensor as its mean and the deviator's eigenvalues in Lode form (see
+/// [`largest_eigenvalue`]).
+enum LodeForm {
+    Isotropic(f64),
+    Spread { mean: f64, radius: f64, theta: f64 },
+}
+
+#[inline]
+fn lode_form(s: &Sym3) -> LodeForm {
     let mean = trace(s) / 3.0;
     let d = deviator(s);
     let j2 = 0.5 * double_dot(&d, &d);
     if j2 <= 0.0 {
-        return mean;
+        return LodeForm::Isotropic(mean);
     }
     let j3 = d[0] * (d[1] * d[2] - d[4] * d[4]) - d[3] * (d[3] * d[2] - d[4] * d[5])
         + d[5] * (d[3] * d[4] - d[1] * d[5]);
     let cos_3theta = (0.5 * j3 * (3.0 / j2).powf(1.5)).clamp(-1.0, 1.0);
-    mean + 2.0 * (j2 / 3.0).sqrt() * (cos_3theta.acos() / 3.0).cos()
+    LodeForm::Spread {
+        mean,
+        radius: 2.0 * (j2 / 3.0).sqrt(),
+        theta: cos_3theta.acos() / 3.0,
+    }
 }
 
 #[cfg(test)]
@@ -270,5 +420,171 @@ mod tests {
     fn symmetric_part_of_velocity_gradient() {
         let l = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]];
         assert_eq!(symmetric_part(&l), [1.0, 5.0, 9.0, 3.0, 7.0, 5.0]);
+    }
+
+    fn matmul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+        std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+    }
+
+    /// `Q diag(values) Qᵀ` with Q the rotation of the (not necessarily unit) quaternion `q`.
+    fn rotated(values: [f64; 3], q: [f64; 4]) -> Sym3 {
+        let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let [w, x, y, z] = q.map(|c| c / n);
+        let r = [
+            [
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y - w * z),
+                2.0 * (x * z + w * y),
+            ],
+            [
+                2.0 * (x * y + w * z),
+                1.0 - 2.0 * (x * x + z * z),
+                2.0 * (y * z - w * x),
+            ],
+            [
+                2.0 * (x * z - w * y),
+                2.0 * (y * z + w * x),
+                1.0 - 2.0 * (x * x + y * y),
+            ],
+        ];
+        let d = [
+            [values[0], 0.0, 0.0],
+            [0.0, values[1], 0.0],
+            [0.0, 0.0, values[2]],
+        ];
+        let rt: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| r[j][i]));
+        let m = matmul(&matmul(&r, &d), &rt);
+        [m[0][0], m[1][1], m[2][2], m[0][1], m[1][2], m[2][0]]
+    }
+
+    /// The three eigenvalues, largest first, reproduce the invariants tr s, the sum of
+    /// the principal minors and det s.
+    #[test]
+    fn principal_values_are_ordered_and_reproduce_the_invariants() {
+        for s in [
+            S,
+            [1.0, 2.0, -1.0, 0.25, 3.0, -2.0],
+            [1e9, -2e8, 3e8, 4e8, -1e8, 2e8],
+            [4.0, 4.0, 1.0, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 7.0],
+        ] {
+            let [l1, l2, l3] = principal_axes(&s).0;
+            assert!(l1 >= l2 && l2 >= l3, "{s:?}: {l1} {l2} {l3}");
+            assert_relative_eq!(l1, largest_eigenvalue(&s), max_relative = 1e-14);
+            assert_is_eigen_decomposition(&s);
+            let a = to_matrix(&s);
+            let minors = (a[0][0] * a[1][1] - a[0][1] * a[0][1])
+                + (a[1][1] * a[2][2] - a[1][2] * a[1][2])
+                + (a[0][0] * a[2][2] - a[0][2] * a[0][2]);
+            let det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[1][2])
+                - a[0][1] * (a[0][1] * a[2][2] - a[1][2] * a[0][2])
+                + a[0][2] * (a[0][1] * a[1][2] - a[1][1] * a[0][2]);
+            let scale = l1.abs().max(l3.abs());
+            assert_relative_eq!(l1 + l2 + l3, trace(&s), epsilon = 1e-14 * scale);
+            assert_relative_eq!(
+                l1 * l2 + l2 * l3 + l3 * l1,
+                minors,
+                epsilon = 1e-14 * scale * scale
+            );
+            assert_relative_eq!(l1 * l2 * l3, det, epsilon = 1e-14 * scale.powi(3));
+        }
+    }
+
+    #[test]
+    fn tension_part_of_known_tensors() {
+        for (s, tension) in [
+            // None, all and some of the principal values tensile, in any order.
+            ([-2.0, -5.0, -1.0, 0.0, 0.0, 0.0], [0.0; 6]),
+            (
+                [2.0, 5.0, 1.0, 0.0, 0.0, 0.0],
+                [2.0, 5.0, 1.0, 0.0, 0.0, 0.0],
+            ),
+            (
+                [-2.0, 5.0, 1.0, 0.0, 0.0, 0.0],
+                [0.0, 5.0, 1.0, 0.0, 0.0, 0.0],
+            ),
+            (
+                [-2.0, 5.0, -1.0, 0.0, 0.0, 0.0],
+                [0.0, 5.0, 0.0, 0.0, 0.0, 0.0],
+            ),
+            // Repeated values on either side of zero.
+            (
+                [4.0, 4.0, -1.0, 0.0, 0.0, 0.0],
+                [4.0, 4.0, 0.0, 0.0, 0.0, 0.0],
+            ),
+            (
+                [-1.0, 3.0, -1.0, 0.0, 0.0, 0.0],
+                [0.0, 3.0, 0.0, 0.0, 0.0, 0.0],
+            ),
+            // Pure shear τ in the zx plane: principal values ±τ along (x ± z)/√2.
+            (
+                [0.0, 0.0, 0.0, 0.0, 0.0, 2.0],
+                [1.0, 0.0, 1.0, 0.0, 0.0, 1.0],
+            ),
+        ] {
+            let got = tension_part(&s);
+            for c in 0..6 {
+                assert_relative_eq!(got[c], tension[c], epsilon = 1e-14);
+            }
+        }
+    }
+
+    /// The axes reproduce s as Σ λₐ eₐ ⊗ eₐ and are orthonormal, to the rounding of the
+    /// largest principal value.
+    fn assert_is_eigen_decomposition(s: &Sym3) {
+        let (values, axes) = principal_axes(s);
+        let scale = values[0].abs().max(values[2].abs());
+        assert!(values[0] >= values[1] - 1e-14 * scale && values[1] >= values[2] - 1e-14 * scale);
+        let a = to_matrix(s);
+        for i in 0..3 {
+            for j in 0..3 {
+                let sum: f64 = (0..3).map(|k| values[k] * axes[k][i] * axes[k][j]).sum();
+                assert!(
+                    (sum - a[i][j]).abs() <= 1e-13 * scale,
+                    "{s:?}: ({i}, {j}) {sum}"
+                );
+                let dot: f64 = (0..3).map(|k| axes[i][k] * axes[j][k]).sum();
+                let unit = if i == j { 1.0 } else { 0.0 };
+                assert!((dot - unit).abs() <= 1e-14, "{s:?}: axes {axes:?}");
+            }
+        }
+    }
+
+    /// The tensile part t of s is the unique positive semi-definite tensor with s − t
+    /// negative semi-definite and t (s − t) = 0; it is checked on those three properties,
+    /// to the rounding of the largest principal value.
+    fn assert_is_tension_part(s: &Sym3) {
+        assert_is_eigen_decomposition(s);
+        let t = tension_part(s);
+        let c: Sym3 = std::array::from_fn(|k| s[k] - t[k]);
+        let [l1, _, l3] = principal_axes(s).0;
+        let scale = l1.abs().max(l3.abs());
+        let tol = 1e-13 * scale;
+        assert!(principal_axes(&t).0[2] >= -tol, "{s:?}: tensile part {t:?}");
+        assert!(principal_axes(&c).0[0] <= tol, "{s:?}: remainder {c:?}");
+        let product = matmul(&to_matrix(&t), &to_matrix(&c));
+        for x in product.iter().flatten() {
+            assert!(x.abs() <= tol * scale, "{s:?}: t (s − t) = {product:?}");
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn tension_part_of_general_tensors(s in proptest::array::uniform6(-1e9f64..1e9)) {
+            assert_is_tension_part(&s);
+        }
+
+        /// Repeated and nearly repeated principal values in any orientation.
+        #[test]
+        fn tension_part_with_repeated_principal_values(
+            a in -1e9f64..1e9,
+            b in -1e9f64..1e9,
+            split in proptest::prop_oneof![proptest::strategy::Just(0.0), -1e-6f64..1e-6],
+            q in proptest::array::uniform4(-1.0f64..1.0),
+        ) {
+            proptest::prop_assume!(q.iter().map(|x| x * x).sum::<f64>() > 1e-3);
+            assert_is_tension_part(&rotated([a, a * (1.0 + split), b], q));
+            assert_is_tension_part(&rotated([a, b, b * (1.0 + split)], q));
+        }
     }
 }

@@ -27,7 +27,6 @@ use hvi_case::{
     SymmetryPlane,
 };
 use materials::{Material, StressPoint, Sym3, tensor};
-use nalgebra::Matrix3;
 use rayon::prelude::*;
 
 use crate::SphError;
@@ -92,7 +91,8 @@ fn add3(a: [f64; 3], s: f64, b: [f64; 3]) -> [f64; 3] {
     [a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]]
 }
 
-/// Monaghan artificial stress R/ρ² = −ε Σ_{σₐ>0} σₐ eₐ⊗eₐ / ρ² from the principal stresses.
+/// Monaghan artificial stress R/ρ² = −ε Σ_{σₐ>0} σₐ eₐ⊗eₐ / ρ² from the principal stresses
+/// (the tensile part σ⁺ of [`tensor::tension_part`]).
 fn artificial_stress(sigma: &Sym3, density: f64, epsilon: f64) -> Sym3 {
     // Gershgorin bound on the largest principal stress: no tension, no term.
     let bound = (0..3)
@@ -108,25 +108,8 @@ fn artificial_stress(sigma: &Sym3, density: f64, epsilon: f64) -> Sym3 {
     if epsilon == 0.0 || bound <= 0.0 {
         return [0.0; 6];
     }
-    let m = Matrix3::new(
-        sigma[0], sigma[3], sigma[5], sigma[3], sigma[1], sigma[4], sigma[5], sigma[4], sigma[2],
-    );
-    let eig = m.symmetric_eigen();
-    let mut r = [0.0; 6];
     let scale = -epsilon / (density * density);
-    for (a, &lambda) in eig.eigenvalues.iter().enumerate() {
-        if lambda > 0.0 {
-            let e = eig.eigenvectors.column(a);
-            let w = scale * lambda;
-            r[0] += w * e[0] * e[0];
-            r[1] += w * e[1] * e[1];
-            r[2] += w * e[2] * e[2];
-            r[3] += w * e[0] * e[1];
-            r[4] += w * e[1] * e[2];
-            r[5] += w * e[2] * e[0];
-        }
-    }
-    r
+    tensor::tension_part(sigma).map(|c| scale * c)
 }
 
 /// de/dt over a step: the stress work (σ/ρ²) : G with the mid-step stress
