@@ -34,7 +34,7 @@ node_set = "plate.ymax"
 "#;
 
 fn solver(threads: usize) -> FemSolver {
-    let dir = std::env::temp_dir().join(format!("fem-bench-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("fem-bench");
     std::fs::create_dir_all(&dir).expect("scratch folder");
     let lib = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/materials.toml");
     let path = dir.join("plate.toml");

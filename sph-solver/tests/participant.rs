@@ -2,7 +2,7 @@
 //! prescribed slaves, momentum from external forces, checkpoints, unknown ids, thread
 //! independence, and the outputs of a participant and of `sph-solver run`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -11,12 +11,12 @@ use hvi_protocol::{Participant, Record, Summary};
 use sph_solver::SphParticipant;
 use sph_solver::run::{RunOptions, run_case};
 
-/// A fresh folder under the system temporary folder.
+/// A fresh folder under Cargo's scratch folder for integration tests (in `target/`, so
+/// that the runs' outputs do not pile up in the system's temporary folder).
 fn temp_dir(name: &str) -> PathBuf {
     static N: AtomicUsize = AtomicUsize::new(0);
-    let d = std::env::temp_dir().join(format!(
-        "sph-participant-test-{}-{}-{name}",
-        std::process::id(),
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
+        "sph-participant-test-{}-{name}",
         N.fetch_add(1, Ordering::Relaxed)
     ));
     let _ = std::fs::remove_dir_all(&d);

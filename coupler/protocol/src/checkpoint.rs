@@ -386,16 +386,33 @@ mod tests {
         }
     }
 
-    fn dir(name: &str) -> PathBuf {
+    /// A fresh scratch folder, removed again when the test is done with it.
+    struct Scratch(PathBuf);
+
+    impl std::ops::Deref for Scratch {
+        type Target = PathBuf;
+        fn deref(&self) -> &PathBuf {
+            &self.0
+        }
+    }
+
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+
+    fn dir(name: &str) -> Scratch {
         let d = std::env::temp_dir().join(format!("hvi-ckpt-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
-        d
+        Scratch(d)
     }
 
     #[test]
     fn round_trip_is_bit_exact() {
-        let path = dir("round").join("c.bin");
+        let d = dir("round");
+        let path = d.join("c.bin");
         let body = (vec![0.1_f64, -0.0, f64::MIN_POSITIVE / 3.0, f64::NAN], 5u64);
         write(&path, &header(), &body).unwrap();
         let (h, b): (Header, (Vec<f64>, u64)) = read(&path).unwrap();

@@ -7,9 +7,11 @@ pub fn cases_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases")
 }
 
-/// A fresh scratch folder for test `name`.
+/// A fresh scratch folder for test `name`, under Cargo's scratch folder for integration
+/// tests (in `target/`, so that the runs' outputs do not pile up in the system's
+/// temporary folder).
 pub fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("fem-solver-test-{}-{name}", std::process::id()));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fem-solver-test-{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("scratch folder");
     dir
