@@ -116,14 +116,7 @@ pub fn to_matrix(s: &Sym3) -> [[f64; 3]; 3] {
 /// ```
 #[inline]
 pub fn largest_eigenvalue(s: &Sym3) -> f64 {
-    match lode_form(s) {
-        LodeForm::Isotropic(mean) => mean,
-        LodeForm::Spread {
-            mean,
-            radius,
-            theta,
-        } => mean + radius * theta.cos(),
-    }
+    lode_form(s).largest()
 }
 
 /// Eigenvalues (largest first) and unit eigenvectors of a symmetric tensor.
@@ -136,25 +129,22 @@ pub fn largest_eigenvalue(s: &Sym3) -> f64 {
 /// rotation: the trigonometric solution alone would split a repeated pair by about
 /// √ε times the spread, and this way a repeated pair stays repeated to rounding.
 pub fn principal_axes(s: &Sym3) -> ([f64; 3], [[f64; 3]; 3]) {
+    axes_of(s, &lode_form(s))
+}
+
+/// [`principal_axes`] of `s` from its Lode form.
+fn axes_of(s: &Sym3, form: &LodeForm) -> ([f64; 3], [[f64; 3]; 3]) {
     let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    let (mean, radius, theta) = match lode_form(s) {
-        LodeForm::Isotropic(mean) => return ([mean; 3], identity),
-        LodeForm::Spread {
-            mean,
-            radius,
-            theta,
-        } => (mean, radius, theta),
-    };
-    let largest_apart = theta <= std::f64::consts::FRAC_PI_6;
-    let angle = if largest_apart {
-        theta
+    let largest_apart = form.theta <= std::f64::consts::FRAC_PI_6;
+    let apart = if largest_apart {
+        form.largest()
     } else {
-        theta + 2.0 * std::f64::consts::FRAC_PI_3
+        form.smallest()
     };
-    let apart = mean + radius * angle.cos();
     let Some(e) = eigenvector(s, apart) else {
-        // `s − λI` of rank below 2: the spread is lost in the rounding of the mean.
-        return ([mean; 3], identity);
+        // `s − λI` of rank below 2: `s` isotropic, or its spread lost in the rounding
+        // of the mean.
+        return ([form.mean; 3], identity);
     };
     // An orthonormal pair (u, v) normal to e, from the axis least aligned with e.
     let k = (0..3)
@@ -187,22 +177,14 @@ pub fn principal_axes(s: &Sym3) -> ([f64; 3], [[f64; 3]; 3]) {
 /// stresses that Monaghan's artificial stress opposes. A tensor with no tensile
 /// eigenvalue gives 0 and one with three gives itself, without the eigenvectors.
 pub fn tension_part(s: &Sym3) -> Sym3 {
-    if let LodeForm::Spread {
-        mean,
-        radius,
-        theta,
-    } = lode_form(s)
-    {
-        if mean + radius * theta.cos() <= 0.0 {
-            return [0.0; 6];
-        }
-        if mean + radius * (theta + 2.0 * std::f64::consts::FRAC_PI_3).cos() > 0.0 {
-            return *s;
-        }
-    } else {
-        return if trace(s) > 0.0 { *s } else { [0.0; 6] };
+    let form = lode_form(s);
+    if form.largest() <= 0.0 {
+        return [0.0; 6];
     }
-    let (values, axes) = principal_axes(s);
+    if form.smallest() > 0.0 {
+        return *s;
+    }
+    let (values, axes) = axes_of(s, &form);
     let mut t = [0.0; 6];
     for (&l, e) in values.iter().zip(&axes) {
         if l > 0.0 {
@@ -254,10 +236,24 @@ fn eigenvector(s: &Sym3, lambda: f64) -> Option<[f64; 3]> {
 }
 
 /// A symmetric tensor as its mean and the deviator's eigenvalues in Lode form (see
-/// [`largest_eigenvalue`]).
-enum LodeForm {
-    Isotropic(f64),
-    Spread { mean: f64, radius: f64, theta: f64 },
+/// [`largest_eigenvalue`]): `mean + radius cos(θ − 2πk/3)`; an isotropic tensor has
+/// radius 0.
+struct LodeForm {
+    mean: f64,
+    radius: f64,
+    theta: f64,
+}
+
+impl LodeForm {
+    #[inline]
+    fn largest(&self) -> f64 {
+        self.mean + self.radius * self.theta.cos()
+    }
+
+    #[inline]
+    fn smallest(&self) -> f64 {
+        self.mean + self.radius * (self.theta + 2.0 * std::f64::consts::FRAC_PI_3).cos()
+    }
 }
 
 #[inline]
@@ -266,12 +262,16 @@ fn lode_form(s: &Sym3) -> LodeForm {
     let d = deviator(s);
     let j2 = 0.5 * double_dot(&d, &d);
     if j2 <= 0.0 {
-        return LodeForm::Isotropic(mean);
+        return LodeForm {
+            mean,
+            radius: 0.0,
+            theta: 0.0,
+        };
     }
     let j3 = d[0] * (d[1] * d[2] - d[4] * d[4]) - d[3] * (d[3] * d[2] - d[4] * d[5])
         + d[5] * (d[3] * d[4] - d[1] * d[5]);
     let cos_3theta = (0.5 * j3 * (3.0 / j2).powf(1.5)).clamp(-1.0, 1.0);
-    LodeForm::Spread {
+    LodeForm {
         mean,
         radius: 2.0 * (j2 / 3.0).sqrt(),
         theta: cos_3theta.acos() / 3.0,
