@@ -1,4 +1,4 @@
-//! The fuzz harness shared by the parser targets (`coupler/case/tests/fuzz.rs`,
+//! The fuzz harness shared by the parser targets (`case/tests/fuzz.rs`,
 //! `fem-solver/tests/fuzz_mesh.rs`; both include this file by path, so the parsers need
 //! no common dev crate): input strategies that mutate valid seed files or make random
 //! text, and a runner that calls the parser on a worker thread with a time limit, counts

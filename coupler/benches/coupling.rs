@@ -4,7 +4,7 @@
 //! spent outside the partners' own computation (transport, mapping, bookkeeping) and
 //! its share, and that time per interface exchange (three round trips a step).
 //!
-//! `cargo bench -p coupler` measures 1e4 and 1e5 interface particles; run as a test
+//! `cargo bench -p hvi-coupler` measures 1e4 and 1e5 interface particles; run as a test
 //! (`cargo test --benches`) it makes one small smoke run per transport.
 use std::path::PathBuf;
 use std::sync::Arc;

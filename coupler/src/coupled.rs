@@ -8,8 +8,8 @@ use std::time::Instant;
 use hvi_case::{LoadedCase, MetricsSettings};
 use serde::Deserialize;
 use serde_json::{Value, json};
-use sph_solver::metrics::SensitivityTable;
-use sph_solver::output::sensitivity_md;
+use hvi_sph_solver::metrics::SensitivityTable;
+use hvi_sph_solver::output::sensitivity_md;
 
 use crate::checkpoint::Restart;
 use crate::launch::{LaunchSpec, Transport, launch};
@@ -152,7 +152,7 @@ pub fn run_coupled(
 type Values = BTreeMap<String, f64>;
 
 /// What [`measure`] gives: the metrics, their references, and their sensitivity to the
-/// metric settings (REFERENCE.md).
+/// metric settings (docs/reference.md, Metric definitions).
 struct Measured {
     metrics: Values,
     reference: Values,

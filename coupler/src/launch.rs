@@ -120,11 +120,11 @@ pub fn build(
     let setup = |e: String| CouplerError::Setup(e);
     Ok(match player {
         Player::Sph => Box::new(
-            sph_solver::participant::SphParticipant::new(loaded, threads, out)
+            hvi_sph_solver::participant::SphParticipant::new(loaded, threads, out)
                 .map_err(|e| setup(e.to_string()))?,
         ),
         Player::Fem => Box::new(
-            fem_solver::participant::FemParticipant::new(loaded, threads, out)
+            hvi_fem_solver::participant::FemParticipant::new(loaded, threads, out)
                 .map_err(|e| setup(e.to_string()))?,
         ),
         Player::MockWall => match &loaded.case.mock {

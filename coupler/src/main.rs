@@ -8,7 +8,7 @@ use hvi_case::LoadOptions;
 use hvi_coupler::coupled::run_coupled;
 use hvi_coupler::launch::{LaunchSpec, Player, build, players};
 use hvi_coupler::master::MasterOptions;
-use sph_solver::cli::{CliError, ParticipantArgs, RunArgs, run_sph};
+use hvi_sph_solver::cli::{CliError, ParticipantArgs, RunArgs, run_sph};
 
 /// `println!` that gives up quietly once standard output has closed (`coupler run … |
 /// head`): a run's record is its output folder, and a closed pipe must not end it with
@@ -168,7 +168,7 @@ fn check(
         c.time.measure * 1e6,
         c.time.output_interval * 1e6
     );
-    let scene = sph_solver::scene::summarise(&loaded);
+    let scene = hvi_sph_solver::scene::summarise(&loaded);
     say!(
         "  {:<14} {:<20} {:<9} {:>11} {:>11} {:>11} {:>10}",
         "part",
@@ -233,7 +233,7 @@ fn check(
     }
     if let Some(model) = &c.fem {
         let fem =
-            fem_solver::FemSolver::new(&loaded, 1).map_err(|e| CliError::Usage(e.to_string()))?;
+            hvi_fem_solver::FemSolver::new(&loaded, 1).map_err(|e| CliError::Usage(e.to_string()))?;
         let mut per_part = vec![0_usize; model.parts.len()];
         for &p in fem.element_parts() {
             if let Some(n) = per_part.get_mut(p as usize) {
@@ -308,7 +308,7 @@ fn print_metrics(json: &serde_json::Value) {
 
 fn run_fem(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<(), CliError> {
     let out = args.out_dir(case);
-    let options = fem_solver::run::RunOptions {
+    let options = hvi_fem_solver::run::RunOptions {
         out: Some(out.clone()),
         threads: args.thread_count()?,
         progress: !args.quiet,
@@ -322,8 +322,8 @@ fn run_fem(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<(), CliError> 
             out.display()
         );
     }
-    let summary = fem_solver::run::run(case, &options).map_err(|e| match e {
-        fem_solver::FemError::Checkpoint(_) => CliError::Usage(e.to_string()),
+    let summary = hvi_fem_solver::run::run(case, &options).map_err(|e| match e {
+        hvi_fem_solver::FemError::Checkpoint(_) => CliError::Usage(e.to_string()),
         _ => CliError::Failed(e.to_string()),
     })?;
     say!(
@@ -373,7 +373,7 @@ fn run_coupled_case(
     let (p, s) = players(case).map_err(coupler_error)?;
     let options = MasterOptions {
         progress: !args.quiet,
-        stop: sph_solver::cli::stop_flag(),
+        stop: hvi_sph_solver::cli::stop_flag(),
         checkpoint: args.checkpoint_options()?,
     };
     if !args.quiet {

@@ -271,7 +271,7 @@ pub struct MockLoads {
 impl MockLoads {
     /// Load points on the faces of `m.fe_segments` of the case's FE model.
     pub fn new(loaded: &LoadedCase, m: &LoadHistoryMock) -> Result<Self, ParticipantError> {
-        let fem = fem_solver::FemSolver::new(loaded, 1)
+        let fem = hvi_fem_solver::FemSolver::new(loaded, 1)
             .map_err(|e| ParticipantError::new(e.to_string()))?;
         let faces = fem.segment_set(&m.fe_segments).ok_or_else(|| {
             ParticipantError::new(format!(

@@ -2,7 +2,7 @@
 //! SPH zone into its hybrid ring (or its plain FE) is measured on all the plate's
 //! material left standing, not on its particles alone.
 //!
-//! The SPH participant measures the holes (REFERENCE.md, "Crater / hole diameter") on
+//! The SPH participant measures the holes (docs/reference.md, "Crater / hole diameter") on
 //! the plate's own particles, frame by frame; there an element that did not fail counts
 //! as empty. After the run this measures them again over the frames both partners
 //! wrote at the same times (`sph/particles.pvd`, `fem/fem.pvd`), with each standing
@@ -29,9 +29,9 @@ use std::path::Path;
 
 use hvi_case::{Axis, LoadedCase, MetricsSettings, Shape};
 use hvi_plot::vtk::{Frame, PvdEntry, read_frame, read_pvd};
-use sph_solver::ParticleView;
-use sph_solver::metrics::SensitivityTable;
-use sph_solver::metrics::debris::PlateGeometry;
+use hvi_sph_solver::ParticleView;
+use hvi_sph_solver::metrics::SensitivityTable;
+use hvi_sph_solver::metrics::debris::PlateGeometry;
 
 use crate::partner::CouplerError;
 
@@ -64,7 +64,7 @@ fn corners(frame: &Frame, cell: &[usize]) -> Option<[[f64; 3]; 8]> {
 }
 
 fn interpolate(x: &[[f64; 3]; 8], xi: [f64; 3]) -> [f64; 3] {
-    let n = fem_solver::hex8::shape_functions(xi);
+    let n = hvi_fem_solver::hex8::shape_functions(xi);
     std::array::from_fn(|k| (0..8).map(|a| n[a] * x[a][k]).sum())
 }
 
@@ -108,7 +108,7 @@ fn element_points(
                         -1.0 + (j as f64 + 0.5) * step[1],
                         -1.0 + (k as f64 + 0.5) * step[2],
                     ];
-                    let volume = fem_solver::hex8::jacobian_determinant(&x, xi).abs()
+                    let volume = hvi_fem_solver::hex8::jacobian_determinant(&x, xi).abs()
                         * step[0]
                         * step[1]
                         * step[2];
@@ -283,7 +283,7 @@ fn zone_reach(shape: &Shape, plate: &PlateGeometry) -> f64 {
 /// margin the elements, which lie beyond the edge, change neither the annuli up to the
 /// hole's edge nor the open bins round the axis, so the particles' holes stand.
 pub fn reaches_past_sph_zones(loaded: &LoadedCase, metrics: &BTreeMap<String, f64>) -> bool {
-    let Ok(Some(tracker)) = sph_solver::whipple_tracker(loaded) else {
+    let Ok(Some(tracker)) = hvi_sph_solver::whipple_tracker(loaded) else {
         return false;
     };
     let MetricsSettings::Whipple(m) = &loaded.case.metrics else {
@@ -320,7 +320,7 @@ pub type StandingHoles = (BTreeMap<String, f64>, SensitivityTable);
 /// model, or the run wrote no frames at common times.
 pub fn measure(loaded: &LoadedCase, out: &Path) -> Result<Option<StandingHoles>, CouplerError> {
     let Some(mut tracker) =
-        sph_solver::whipple_tracker(loaded).map_err(|e| CouplerError::Setup(e.to_string()))?
+        hvi_sph_solver::whipple_tracker(loaded).map_err(|e| CouplerError::Setup(e.to_string()))?
     else {
         return Ok(None);
     };

@@ -6,7 +6,7 @@
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fem_solver::{FemSolver, StepTimes};
+use hvi_fem_solver::{FemSolver, StepTimes};
 
 const CASE: &str = r#"
 name = "bench-plate"

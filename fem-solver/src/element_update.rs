@@ -5,8 +5,8 @@
 use std::time::{Duration, Instant};
 
 use hvi_case::fem::{HourglassForm, QuietSettings};
-use materials::tensor::{cauchy, double_dot, symmetric_part};
-use materials::{Material, StressPoint};
+use hvi_materials::tensor::{cauchy, double_dot, symmetric_part};
+use hvi_materials::{Material, StressPoint};
 
 use crate::hex8::{self, Gradient};
 use crate::solver::Kernel;

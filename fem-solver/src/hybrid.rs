@@ -1,4 +1,4 @@
-//! The hybrid zone (DESIGN.md, Coupling): an eroding element of a `hybrid` part becomes
+//! The hybrid zone (docs/design.md, Coupling): an eroding element of a `hybrid` part becomes
 //! one SPH particle instead of being lost.
 //!
 //! # Conversion of element e at t^{n+1}
@@ -20,7 +20,7 @@
 //! it goes to the solver's *converted* energy account, with the element's hourglass
 //! energy (which no particle can carry), so `kinetic + internal + hourglass + eroded +
 //! converted` (FE) plus the particles' energy stays the model's total.
-use materials::StressPoint;
+use hvi_materials::StressPoint;
 
 /// The particle an element turns into, in the FE solver's terms (the participant sends
 /// it as a [`hvi_protocol::NewParticle`]).

@@ -3,7 +3,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use fem_solver::run::{RunOptions, run_file};
+use hvi_fem_solver::run::{RunOptions, run_file};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -104,15 +104,15 @@ fn participant(
     if !(deadline_s.is_finite() && deadline_s > 0.0) {
         return Err(format!("--deadline-s must be positive, got {deadline_s}"));
     }
-    let mut p = fem_solver::participant::FemParticipant::new(&loaded, threads.max(1), Some(out))
+    let mut p = hvi_fem_solver::participant::FemParticipant::new(&loaded, threads.max(1), Some(out))
         .map_err(|e| e.to_string())?;
     hvi_protocol::shm::serve_over_shm(
         &mut p,
         connect,
-        fem_solver::participant::NAME,
+        hvi_fem_solver::participant::NAME,
         std::time::Duration::from_secs_f64(deadline_s),
     )
-    .map_err(|e| format!("{}: {e}", fem_solver::participant::NAME))
+    .map_err(|e| format!("{}: {e}", hvi_fem_solver::participant::NAME))
 }
 
 fn main() -> ExitCode {
@@ -194,7 +194,7 @@ fn main() -> ExitCode {
             out,
             resolution,
             set,
-        } => fem_solver::model::export_keyword(&case, resolution.as_deref(), &set, &out)
+        } => hvi_fem_solver::model::export_keyword(&case, resolution.as_deref(), &set, &out)
             .map_err(|e| e.to_string()),
     };
     match result {

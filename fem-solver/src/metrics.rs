@@ -21,7 +21,7 @@ use std::collections::BTreeMap;
 
 use hvi_case::fem::MeshSource;
 use hvi_case::{LoadedCase, MetricsSettings};
-use materials::Eos;
+use hvi_materials::Eos;
 
 use crate::error::FemError;
 use crate::solver::FemSolver;

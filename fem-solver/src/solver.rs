@@ -43,7 +43,7 @@
 //! order, so results are bitwise identical for any thread count.
 use hvi_case::fem::{ConstraintKind, FemModel, HourglassForm, QuietSettings};
 use hvi_case::{LoadedCase, Side};
-use materials::StressPoint;
+use hvi_materials::StressPoint;
 use rayon::prelude::*;
 
 use crate::element_update::{

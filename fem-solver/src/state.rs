@@ -1,6 +1,6 @@
 //! What the FE solver reports: parts, energies, stage times and gauge points.
 
-use materials::Material;
+use hvi_materials::Material;
 
 /// One FE part as the solver sees it.
 #[derive(Clone, Debug)]

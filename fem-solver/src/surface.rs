@@ -1,5 +1,5 @@
 //! The faces the structure offers its interfaces, and which of them take contact as the
-//! hybrid zone turns elements into particles (DESIGN.md, Coupling).
+//! hybrid zone turns elements into particles (docs/design.md, Coupling).
 //!
 //! Each interface gets the faces of its segment set. A penalty contact interface
 //! (not bonded) whose set lies on elements of a part that can lose elements (a hybrid

@@ -1,11 +1,11 @@
 //! The verification cases of `cases/` run to their end with their default resolution,
 //! checked against the acceptance tolerances of the FE solver's issue. Run them in
-//! release (`cargo test --release -p fem-solver --test cases`); each takes seconds.
-mod common;
+//! release (`cargo test --release -p hvi-fem-solver --test cases`); each takes seconds.
+use crate::common;
 
 use std::sync::OnceLock;
 
-use fem_solver::run::{RunOptions, RunSummary, run_file};
+use hvi_fem_solver::run::{RunOptions, RunSummary, run_file};
 
 fn run_case(name: &str) -> RunSummary {
     let out = common::scratch(name);

@@ -1,6 +1,6 @@
 //! The `fem-solver` binary: a run writes its outputs; a bad mesh file is one error line
 //! naming the file and line, never a panic.
-mod common;
+use crate::common;
 
 use std::process::Command;
 

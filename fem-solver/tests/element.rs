@@ -1,12 +1,12 @@
 //! Element-level acceptance tests through the solver's public API: the patch test, the
 //! hourglass mode, lumped mass, thread-count independence and the keyword-file vs
 //! generated-mesh identity.
-mod common;
+use crate::common;
 
 use common::{FRAME, load_case, load_case_with};
-use fem_solver::FemSolver;
-use fem_solver::hex8::GAMMA;
-use fem_solver::mesh::{generate, keyword};
+use hvi_fem_solver::FemSolver;
+use hvi_fem_solver::hex8::GAMMA;
+use hvi_fem_solver::mesh::{generate, keyword};
 
 /// A 3×3×3 box whose interior nodes are moved off the grid, as a keyword file.
 fn distorted_box() -> String {

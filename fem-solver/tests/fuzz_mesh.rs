@@ -10,8 +10,8 @@ mod harness;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use fem_solver::mesh::{generate, gmsh, keyword};
-use fem_solver::{Mesh, MeshError};
+use hvi_fem_solver::mesh::{generate, gmsh, keyword};
+use hvi_fem_solver::{Mesh, MeshError};
 
 use harness::{Verdict, corpus, fuzz, text_inputs};
 

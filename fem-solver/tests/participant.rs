@@ -1,6 +1,6 @@
 //! The FE solver driven through the coupling protocol's `Participant` trait: interface
 //! description, added mass, external forces, checkpoint/restore.
-use fem_solver::participant::FemParticipant;
+use hvi_fem_solver::participant::FemParticipant;
 use hvi_protocol::{Participant, Record, Summary};
 
 fn participant() -> FemParticipant {

@@ -1,11 +1,11 @@
 //! `checkpoint.bin` and restart of an FE run: continued from a checkpoint written
 //! halfway, a run writes the same history, gauges, frames and metrics, bit for bit, as
 //! the run that was never interrupted.
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 
-use fem_solver::run::{RunOptions, run};
+use hvi_fem_solver::run::{RunOptions, run};
 use hvi_protocol::checkpoint::{self, CheckpointOptions};
 
 fn options(out: &Path, checkpoint: CheckpointOptions) -> RunOptions {

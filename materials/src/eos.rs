@@ -131,7 +131,7 @@ impl Eos {
     /// With μ = ρ/ρ0 − 1:
     ///
     /// **Mie–Grüneisen**, LS-DYNA `*EOS_GRUNEISEN` form (LS-DYNA Keyword User's Manual
-    /// Vol. I and Theory Manual, EOS form 4; `REFERENCE.md` § Materials). The denominator
+    /// Vol. I and Theory Manual, EOS form 4; `docs/reference.md` § Materials). The denominator
     /// is **squared**, as in the LS-DYNA manual; the reference paper prints it unsquared,
     /// which is a typo (only the squared form reproduces the Us = C + S1·up Hugoniot):
     ///

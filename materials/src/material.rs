@@ -386,14 +386,15 @@ impl Material {
     /// EOS pressure (Pa) and bulk sound speed (m/s) at `density` (kg/m³) and
     /// `specific_internal_energy` (J/kg), see [`Eos::evaluate`], followed by spall.
     ///
-    /// [`Spall::PressureCutoff`] applies LS-DYNA spall type 2 semantics, as DESIGN.md and
-    /// the reference paper ask (LS-DYNA Keyword User's Manual Vol. II, `*MAT_JOHNSON_COOK`
-    /// `SPALL`; Theory Manual, material 15): once spalled, the deviatoric stress is zero and
-    /// no hydrostatic tension is carried, for all time. The *detection* is on the pressure
-    /// (`P < cutoff`), which is what LS-DYNA's manual lists as `SPALL = 3`; its `SPALL = 2`
-    /// detects on the maximum principal stress (σmax ≥ −cutoff) instead, which
-    /// [`Spall::PrincipalStress`] does, with this `P` and the deviatoric stress the point
-    /// holds when called (the last [`Material::update_deviatoric`]'s).
+    /// [`Spall::PressureCutoff`] applies LS-DYNA spall type 2 semantics, as docs/design.md
+    /// (Physics) and the reference paper ask (LS-DYNA Keyword User's Manual Vol. II,
+    /// `*MAT_JOHNSON_COOK` `SPALL`; Theory Manual, material 15): once spalled, the
+    /// deviatoric stress is zero and no hydrostatic tension is carried, for all time. The
+    /// *detection* is on the pressure (`P < cutoff`), which is what LS-DYNA's manual lists
+    /// as `SPALL = 3`; its `SPALL = 2` detects on the maximum principal stress
+    /// (σmax ≥ −cutoff) instead, which [`Spall::PrincipalStress`] does, with this `P` and
+    /// the deviatoric stress the point holds when called (the last
+    /// [`Material::update_deviatoric`]'s).
     ///
     /// * already failed (by spall or by [`Failure`]): `P = max(P, 0)` (compression
     ///   carried, no tension);

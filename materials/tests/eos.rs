@@ -1,8 +1,8 @@
 //! Mie–Grüneisen and linear EOS against the Rankine–Hugoniot relations and against finite
 //! differences of themselves.
-mod common;
+use crate::common;
 
-use materials::{Eos, MieGruneisen};
+use hvi_materials::{Eos, MieGruneisen};
 
 fn mg(eos: &Eos) -> &MieGruneisen {
     match eos {
@@ -89,8 +89,8 @@ fn unsquared_denominator_would_miss_the_hugoniot() {
 
 #[test]
 fn flyer_plate_hugoniot_pressure_at_one_km_per_s() {
-    // REFERENCE.md: symmetric Al 6061-T6 impact at 2 km/s: up = 1 km/s, Us = 6.728 km/s,
-    // P = 18.19 GPa.
+    // docs/reference.md, Verification problems: symmetric Al 6061-T6 impact at 2 km/s:
+    // up = 1 km/s, Us = 6.728 km/s, P = 18.19 GPa.
     let al = common::material("Al6061-T6");
     let p = mg(&al.eos);
     let up = 1000.0;

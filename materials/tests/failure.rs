@@ -1,9 +1,9 @@
 //! Ductile failure: Johnson–Cook failure strain, damage accumulation to failure under a
 //! constant triaxiality, and what a failed point still carries.
-mod common;
+use crate::common;
 
-use materials::tensor::von_mises;
-use materials::{Failure, Material, Spall, Strength};
+use hvi_materials::tensor::von_mises;
+use hvi_materials::{Failure, Material, Spall, Strength};
 
 /// Johnson & Cook (1985), Table 2: 2024-T351.
 fn johnson_cook_2024() -> Failure {

@@ -1,7 +1,7 @@
 //! The material library parses, validates and holds the numbers it claims.
-mod common;
+use crate::common;
 
-use materials::{Eos, Heating, Material, MieGruneisen, Spall, Strength};
+use hvi_materials::{Eos, Heating, Material, MieGruneisen, Spall, Strength};
 
 #[test]
 fn library_parses_and_every_material_validates() {
@@ -146,7 +146,7 @@ fn validation_names_the_offending_key() {
         rejected(|m| m.eos = Eos::Linear { bulk_modulus: 0.0 }),
         "eos.bulk_modulus"
     );
-    let jc = |f: fn(&mut materials::JohnsonCook)| {
+    let jc = |f: fn(&mut hvi_materials::JohnsonCook)| {
         move |m: &mut Material| {
             if let Strength::JohnsonCook(p) = &mut m.strength {
                 f(p)

@@ -1,7 +1,7 @@
 //! Spall (LS-DYNA spall types 1 and 2) and the CFL wave speed.
-mod common;
+use crate::common;
 
-use materials::{Material, Spall};
+use hvi_materials::{Material, Spall};
 
 fn al6061() -> Material {
     common::material("Al6061-T6")
@@ -9,7 +9,7 @@ fn al6061() -> Material {
 
 /// Density giving the EOS pressure `target` at e = 0 (expansion branch: P = ρ0C²μ).
 fn density_for_tension(m: &Material, target: f64) -> f64 {
-    let materials::Eos::MieGruneisen(mg) = &m.eos else {
+    let hvi_materials::Eos::MieGruneisen(mg) = &m.eos else {
         unreachable!()
     };
     m.density * (1.0 + target / (m.density * mg.c * mg.c))
@@ -155,7 +155,7 @@ fn no_spall_carries_any_tension() {
 
 #[test]
 fn longitudinal_speed_of_the_elastic_verification_material() {
-    // REFERENCE.md: c_L = √((K + 4G/3)/ρ) with K from E and ν.
+    // docs/reference.md, Elastic wave in a bar: c_L = √((K + 4G/3)/ρ) with K from E and ν.
     let m = common::material("Al6061-T6-elastic");
     let (e, nu) = (m.youngs_modulus.unwrap(), m.poissons_ratio.unwrap());
     let k = e / (3.0 * (1.0 - 2.0 * nu));

@@ -1,8 +1,8 @@
 //! Deviatoric update: radial return, elastic steps, melt, Jaumann objectivity, heating.
-mod common;
+use crate::common;
 
-use materials::tensor::{deviator, symmetric_part, to_matrix, von_mises};
-use materials::{Heating, Material, Strength, StressPoint, Sym3, VelocityGradient};
+use hvi_materials::tensor::{deviator, symmetric_part, to_matrix, von_mises};
+use hvi_materials::{Heating, Material, Strength, StressPoint, Sym3, VelocityGradient};
 use proptest::prelude::*;
 
 /// Yield stress the update must use for this step (computed independently).
@@ -295,8 +295,8 @@ fn thermal_energy_heating_does_not_count_the_energy_of_compression_as_heat() {
     let mut m = common::material("Al2024-T3");
     m.heating = Heating::ThermalEnergy;
     let eos = match &m.eos {
-        materials::Eos::MieGruneisen(mg) => mg.clone(),
-        materials::Eos::Linear { .. } => unreachable!("Al2024-T3 is Mie–Grüneisen"),
+        hvi_materials::Eos::MieGruneisen(mg) => mg.clone(),
+        hvi_materials::Eos::Linear { .. } => unreachable!("Al2024-T3 is Mie–Grüneisen"),
     };
     // The Hugoniot state of Al on Al at 2.9 km/s: up = 1.45 km/s, Us = C + S1·up,
     // ρ = ρ0 Us/(Us − up), e = up²/2 (Rankine–Hugoniot).

@@ -7,9 +7,9 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hvi_case::{Shape, SphSettings};
-use materials::Material;
-use sph_solver::Solver;
-use sph_solver::particles::{Particles, fill_shape};
+use hvi_materials::Material;
+use hvi_sph_solver::Solver;
+use hvi_sph_solver::particles::{Particles, fill_shape};
 
 fn impact_block(threads: usize) -> Solver {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../cases/materials.toml");

@@ -53,7 +53,7 @@
 //! Each particle gathers its own sums (no scatter), so results do not depend on how the
 //! particles are split between threads.
 
-use materials::Sym3;
+use hvi_materials::Sym3;
 use rayon::prelude::*;
 
 use crate::kernel::Kernel;

@@ -15,7 +15,7 @@
 
 use hvi_case::coupling::SphGauge;
 use hvi_case::{KernelKind, Side, SymmetryPlane};
-use materials::tensor;
+use hvi_materials::tensor;
 
 use crate::Solver;
 use crate::kernel::{CubicSpline, Kernel};
@@ -201,7 +201,7 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use hvi_case::Axis;
-    use materials::Material;
+    use hvi_materials::Material;
     use std::collections::BTreeMap;
 
     fn lattice(n: usize, dx: f64) -> Particles {

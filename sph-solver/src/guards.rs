@@ -14,7 +14,7 @@
 //! first step the solver takes and kept for the rest of the run, restores included.
 
 use hvi_case::guards::{Culprit, GuardKind, GuardSettings, GuardViolation};
-use materials::Material;
+use hvi_materials::Material;
 
 use crate::forces::ForceRates;
 use crate::particles::Particles;
@@ -209,7 +209,7 @@ mod tests {
 
     use hvi_case::SphSettings;
     use hvi_case::guards::{GuardKind, GuardSettings, GuardViolation};
-    use materials::Material;
+    use hvi_materials::Material;
 
     use crate::particles::Particles;
     use crate::{Solver, SphError};

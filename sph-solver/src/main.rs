@@ -2,7 +2,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use sph_solver::cli::{CliError, ParticipantArgs, RunArgs, run_participant, run_sph};
+use hvi_sph_solver::cli::{CliError, ParticipantArgs, RunArgs, run_participant, run_sph};
 
 #[derive(Debug, Parser)]
 #[command(

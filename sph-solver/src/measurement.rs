@@ -1,5 +1,5 @@
 //! What an SPH run measures for its case's `[metrics]`: the debris cloud and crater at
-//! the measurement time (REFERENCE.md, "Metric definitions"), the shock of a flyer
+//! the measurement time (docs/reference.md, "Metric definitions"), the shock of a flyer
 //! plate, or the speed of an elastic wave. Shared by `sph-solver run` and the SPH
 //! participant of a coupled run, so both measure alike.
 use std::collections::BTreeMap;

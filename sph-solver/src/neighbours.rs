@@ -8,7 +8,7 @@
 use std::ops::Range;
 
 use hvi_case::{Side, SymmetryPlane};
-use materials::Sym3;
+use hvi_materials::Sym3;
 use rayon::prelude::*;
 
 /// What a particle shows its neighbours in the pair loop.

@@ -50,7 +50,7 @@ use hvi_protocol::{
     Advanced, InterfaceDescription, NewParticle, Participant, ParticipantError, Record, Report,
     Role, Summary,
 };
-use materials::StressPoint;
+use hvi_materials::StressPoint;
 use serde::{Deserialize, Serialize};
 
 use crate::gauges::GaugeRecorder;
@@ -618,8 +618,9 @@ impl Participant for SphParticipant {
                     deviatoric: q.deviatoric,
                     plastic_strain: q.plastic_strain,
                     temperature: q.temperature,
-                    // The hybrid message carries no damage (DESIGN.md's record pair is
-                    // full): an element that converts before it fails starts undamaged.
+                    // The hybrid message carries no damage (the record pair of
+                    // docs/design.md, Protocol, is full): an element that converts before
+                    // it fails starts undamaged.
                     damage: 0.0,
                     failed: q.failed,
                 },

@@ -3,7 +3,7 @@
 use std::f64::consts::PI;
 
 use hvi_case::{Case, Part, Shape, Side, SymmetryPlane, VelocityPulse};
-use materials::{Material, StressPoint, Sym3};
+use hvi_materials::{Material, StressPoint, Sym3};
 
 use crate::SphError;
 

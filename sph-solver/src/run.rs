@@ -1,6 +1,6 @@
-//! Runs a loaded SPH case to its end time and writes the outputs of DESIGN.md into an
-//! output folder: `history.csv`, the ParaView series, `gauges.csv` (when the case has
-//! `[[sph.gauges]]`), `metrics.json` and `report.md`.
+//! Runs a loaded SPH case to its end time and writes the outputs of docs/design.md
+//! (Outputs) into an output folder: `history.csv`, the ParaView series, `gauges.csv`
+//! (when the case has `[[sph.gauges]]`), `metrics.json` and `report.md`.
 //!
 //! With `checkpoint.every` the run writes `checkpoint.bin` now and then, and with
 //! `checkpoint.restart` it continues from one (the `checkpoint` submodule says how).

@@ -26,7 +26,7 @@ use hvi_case::{
     Aabb, Continuity, GradientNormalisation, KernelKind, LoadedCase, Side, SphSettings,
     SymmetryPlane,
 };
-use materials::{Material, StressPoint, Sym3, tensor};
+use hvi_materials::{Material, StressPoint, Sym3, tensor};
 use rayon::prelude::*;
 
 use crate::SphError;

@@ -1,9 +1,9 @@
 //! Conservation, determinism, symmetry and deactivation of the SPH solver.
-mod common;
+use crate::common;
 
 use common::{Body, cube, solver};
 use hvi_case::{Aabb, Axis, EnergyEquation, Shape, Side, SphSettings, SymmetryPlane};
-use materials::{Material, Spall};
+use hvi_materials::{Material, Spall};
 
 fn impact_bodies(v: f64) -> Vec<Body> {
     vec![

@@ -3,7 +3,7 @@
 //! when it reaches a Whipple rear wall) or dense among light ones (a rear-wall particle
 //! that the spray passes). The exact answer is the same dilatation rate for every
 //! material point, ρ̇/ρ = −∇·v = −3ε for v = ε (x − x_c), whatever the density.
-mod common;
+use crate::common;
 
 use common::{Body, cube, library, particles_of, solver_of};
 use hvi_case::{Continuity, SphSettings};

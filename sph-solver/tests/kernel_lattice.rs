@@ -1,6 +1,6 @@
 //! Kernel normalisation on a particle lattice, through the neighbour grid.
-use sph_solver::kernel::{CubicSpline, Kernel};
-use sph_solver::neighbours::{Entries, NeighbourData, NeighbourGrid};
+use hvi_sph_solver::kernel::{CubicSpline, Kernel};
+use hvi_sph_solver::neighbours::{Entries, NeighbourData, NeighbourGrid};
 
 #[test]
 fn lattice_sums_are_partition_of_unity_and_zero_gradient() {

@@ -8,8 +8,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use hvi_case::LoadedCase;
 use hvi_protocol::{Participant, Record, Summary};
-use sph_solver::SphParticipant;
-use sph_solver::run::{RunOptions, run_case};
+use hvi_sph_solver::SphParticipant;
+use hvi_sph_solver::run::{RunOptions, run_case};
 
 /// A fresh folder under Cargo's scratch folder for integration tests (in `target/`, so
 /// that the runs' outputs do not pile up in the system's temporary folder).

@@ -7,7 +7,7 @@
 //! supports a step, so little is skipped. With the default thresholds (1 mm/s, 1 kPa)
 //! far more is skipped and the results move by no more than those thresholds allow.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -15,7 +15,7 @@ use std::sync::atomic::AtomicBool;
 
 use hvi_case::LoadedCase;
 use hvi_protocol::checkpoint::CheckpointOptions;
-use sph_solver::run::{RunOptions, run_case};
+use hvi_sph_solver::run::{RunOptions, run_case};
 
 fn temp_dir(name: &str) -> PathBuf {
     common::temp_dir("sph-quiet-test", name)

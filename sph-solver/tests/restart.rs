@@ -3,7 +3,7 @@
 //! the run that was never interrupted; a bad checkpoint is refused with an error naming
 //! it.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -11,7 +11,7 @@ use std::sync::atomic::AtomicBool;
 
 use hvi_case::LoadedCase;
 use hvi_protocol::checkpoint::{self, CheckpointOptions};
-use sph_solver::run::{RunError, RunOptions, run_case};
+use hvi_sph_solver::run::{RunError, RunOptions, run_case};
 
 fn temp_dir(name: &str) -> PathBuf {
     common::temp_dir("sph-restart-test", name)

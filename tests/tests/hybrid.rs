@@ -1,4 +1,4 @@
-//! The hybrid zone (DESIGN.md, Coupling) end to end: `cases/hybrid-plate.toml`, a
+//! The hybrid zone (docs/design.md, Coupling) end to end: `cases/hybrid-plate.toml`, a
 //! sphere on a free plate whose eroding elements become SPH particles, run by the
 //! `coupler` binary over threads and over shared memory, and `cases/hybrid-joint.toml`,
 //! the same sphere on the joint where an SPH plate is bonded (or tied) to a hybrid FE
@@ -228,7 +228,8 @@ fn the_whipple_bumper_ring_turns_into_particles_where_the_hole_reaches_it() {
         "{hole} mm with the FE material, {particles} mm without"
     );
     // The report's sensitivity rows for the holes are measured on the same material
-    // (REFERENCE.md: each metric's sensitivity to halving and doubling its settings).
+    // (docs/reference.md, Metric definitions: each metric's sensitivity to halving and
+    // doubling its settings).
     for setting in ["hole_density_threshold", "slab_half_width"] {
         let row = &m["sensitivity"][setting]["metrics"]["bumper_hole_diameter_mm"];
         assert_eq!(row["baseline"].as_f64(), Some(hole), "{setting}: {row}");

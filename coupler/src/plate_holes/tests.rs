@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use hvi_case::{Axis, WhippleSettings};
 use hvi_plot::vtk::DataArray;
-use sph_solver::metrics::WhippleTracker;
+use hvi_sph_solver::metrics::WhippleTracker;
 
 use super::*;
 

@@ -1,6 +1,6 @@
 //! Read access to the model's state, for outputs, metrics and the coupling participant.
-use materials::StressPoint;
-use materials::tensor::{cauchy, von_mises};
+use hvi_materials::StressPoint;
+use hvi_materials::tensor::{cauchy, von_mises};
 
 use super::{FemSolver, GaugePoint, SolverPart};
 use crate::hybrid::ElementParticle;

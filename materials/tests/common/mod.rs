@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use materials::Material;
+use hvi_materials::Material;
 
 /// Path of `cases/materials.toml`.
 pub const LIBRARY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../cases/materials.toml");

@@ -1,6 +1,6 @@
-//! Debris-cloud and crater metrics of REFERENCE.md ("Metric definitions").
+//! Debris-cloud and crater metrics of docs/reference.md ("Metric definitions").
 //!
-//! Definitions, with the choices made where REFERENCE.md is silent:
+//! Definitions, with the choices made where docs/reference.md is silent:
 //!
 //! - **Debris**: every particle (all parts) whose axial coordinate is strictly greater
 //!   than the plate's original rear face.
@@ -60,12 +60,12 @@ use super::pieces::largest_connected_piece;
 use super::{MetricsError, is_positive, plane_axes, weighted_quantile};
 use crate::ParticleView;
 
-/// Metric names (REFERENCE.md).
+/// Metric names (docs/reference.md, metrics.json (schema)).
 pub const DEBRIS_CLOUD_LENGTH_MM: &str = "debris_cloud_length_mm";
 pub const DEBRIS_CLOUD_FRONT_VELOCITY_KM_S: &str = "debris_cloud_front_velocity_km_s";
 pub const DEBRIS_CLOUD_MAX_DIAMETER_MM: &str = "debris_cloud_max_diameter_mm";
 pub const MASS_FRACTION_ABOVE_90PCT_VELOCITY: &str = "mass_fraction_above_90pct_velocity";
-/// Full-model equivalent debris mass (g); a sanity figure, not in REFERENCE.md.
+/// Full-model equivalent debris mass (g); a sanity figure, not in docs/reference.md.
 pub const DEBRIS_MASS_G: &str = "debris_mass_g";
 /// Default prefix of the crater names: `crater_diameter_mm`, …
 pub const CRATER_PREFIX: &str = "crater";
@@ -172,7 +172,7 @@ pub struct MassVelocityHistogram {
 /// Crater / hole metrics of one plate (diameters in mm, area in mm², full model).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CraterMetrics {
-    /// Annulus diameter (REFERENCE.md's crater / hole diameter).
+    /// Annulus diameter (docs/reference.md's crater / hole diameter).
     pub diameter_mm: Option<f64>,
     /// 2 √(A_open/π).
     pub equivalent_diameter_mm: Option<f64>,
@@ -187,7 +187,7 @@ pub struct CraterMetrics {
 impl CraterMetrics {
     /// Inserts `{prefix}_diameter_mm`, `{prefix}_equivalent_diameter_mm` and
     /// `{prefix}_max_extent_mm` (those that are defined). With `prefix = "rear_wall_hole"`
-    /// this gives REFERENCE.md's `rear_wall_hole_diameter_mm` and
+    /// this gives docs/reference.md's `rear_wall_hole_diameter_mm` and
     /// `rear_wall_hole_equivalent_diameter_mm`.
     pub fn insert_into(&self, map: &mut BTreeMap<String, f64>, prefix: &str) {
         let mut put = |suffix: &str, v: Option<f64>| {
@@ -225,7 +225,7 @@ pub struct DebrisCloudMetrics {
 }
 
 impl DebrisCloudMetrics {
-    /// The metrics by REFERENCE.md name, crater names with the `crater` prefix; only
+    /// The metrics by docs/reference.md name, crater names with the `crater` prefix; only
     /// defined (finite) values.
     pub fn to_map(&self) -> BTreeMap<String, f64> {
         self.to_map_with_crater_prefix(CRATER_PREFIX)
@@ -258,7 +258,7 @@ impl DebrisCloudMetrics {
     }
 }
 
-/// Front speed dz_front/dt between two measurements (km/s): REFERENCE.md's cross-check
+/// Front speed dz_front/dt between two measurements (km/s): docs/reference.md's cross-check
 /// of the front velocity. `None` if either front is undefined or the times coincide.
 pub fn front_speed_km_s(earlier: &DebrisCloudMetrics, later: &DebrisCloudMetrics) -> Option<f64> {
     let dt = later.time_s - earlier.time_s;
@@ -394,7 +394,7 @@ fn fast_fraction(debris: &[DebrisSample], g: &PlateGeometry) -> Option<f64> {
     Some(fast / total)
 }
 
-/// All debris-cloud metrics of REFERENCE.md at `view.time`.
+/// All debris-cloud metrics of docs/reference.md at `view.time`.
 ///
 /// `symmetry_fraction` is the model's share of the full plane (0.25 for a quarter model
 /// with symmetry planes through the impact axis, 1 for a full model). Uses the

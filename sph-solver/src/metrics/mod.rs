@@ -1,4 +1,4 @@
-//! Case metrics as pure functions over a [`ParticleView`], exactly as REFERENCE.md
+//! Case metrics as pure functions over a [`ParticleView`], exactly as docs/reference.md
 //! ("Metric definitions", "Verification problems") defines them.
 //!
 //! - [`debris`]: debris-cloud length, front velocity, maximum diameter, crater/hole

@@ -1,4 +1,4 @@
-//! Each metric's sensitivity to its settings (REFERENCE.md, "Metric definitions": the
+//! Each metric's sensitivity to its settings (docs/reference.md, "Metric definitions": the
 //! report prints the metric's change when `tail_fraction`, the hole threshold and the
 //! slab width are halved and doubled).
 use std::collections::BTreeMap;

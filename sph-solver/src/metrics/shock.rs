@@ -1,4 +1,4 @@
-//! Shock pressure and shock speed of the symmetric flyer-plate problem (REFERENCE.md,
+//! Shock pressure and shock speed of the symmetric flyer-plate problem (docs/reference.md,
 //! "Verification problems").
 //!
 //! The flyer lies at lower axial coordinates and strikes the target's face at

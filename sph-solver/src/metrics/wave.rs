@@ -1,4 +1,4 @@
-//! Speed of a low-amplitude pulse along a bar (REFERENCE.md, "Elastic wave in a bar").
+//! Speed of a low-amplitude pulse along a bar (docs/reference.md, "Elastic wave in a bar").
 //!
 //! The case starts a smooth velocity pulse (cos², centre `c`, width `W`) in a bar at
 //! rest; it splits into two halves running towards ±axis. [`WaveTracker`] follows the

@@ -1,4 +1,4 @@
-//! Whipple-shield metrics (REFERENCE.md, case 2): a sphere perforates a thin bumper,
+//! Whipple-shield metrics (docs/reference.md, Case 2): a sphere perforates a thin bumper,
 //! its debris cloud crosses the gap and strikes a rear wall.
 //!
 //! - Holes: [`crater_of_part`] in each plate's original slab, `bumper_hole_*` and
@@ -26,7 +26,7 @@
 //!   the bumper's (both the same mass quantile; positive: the projectile leads), and of
 //!   the projectile's material alone `primary_projectile_mass_fraction_above_90pct_velocity`
 //!   and its mass-weighted mean axial velocity `primary_projectile_velocity_m_s` (the
-//!   residual velocity). REFERENCE.md does not say whether the paper's "> 80 % above
+//!   residual velocity). docs/reference.md does not say whether the paper's "> 80 % above
 //!   90 %" at 2.9 km/s counts all the cloud or the projectile's material only, so both
 //!   are reported. Momentum bounds the second: a plug of bumper of the sphere's
 //!   cross-section, carried along, holds the pair at v / (1 + 3t/2d), 0.81 v for a 5 mm
@@ -241,8 +241,8 @@ impl WhippleTracker {
     }
 
     /// Measures both plates' holes at `view` with the hole settings halved and doubled
-    /// (REFERENCE.md: the report prints each metric's sensitivity to its settings); call
-    /// it on the frame whose holes the metrics report, the last.
+    /// (docs/reference.md, Metric definitions: the report prints each metric's sensitivity
+    /// to its settings); call it on the frame whose holes the metrics report, the last.
     pub fn measure_sensitivity(&mut self, view: &ParticleView) {
         let c = self.crater_settings();
         let mut table = SensitivityTable::default();

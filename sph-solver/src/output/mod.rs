@@ -1,4 +1,4 @@
-//! Output writers (DESIGN.md, "Outputs"): ParaView series of particle frames
+//! Output writers (docs/design.md, "Outputs"): ParaView series of particle frames
 //! ([`vtk`]), the `history.csv` time series ([`history`]), the `gauges.csv` rows of the
 //! SPH gauges ([`gauges`]), `metrics.json` and `report.md` ([`report`]).
 //!

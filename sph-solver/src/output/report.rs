@@ -1,4 +1,4 @@
-//! `metrics.json` (REFERENCE.md, "metrics.json (schema)") and `report.md`.
+//! `metrics.json` (docs/reference.md, "metrics.json (schema)") and `report.md`.
 //!
 //! The schema's keys come first, in its order: `case`, `resolution`, `t_end_s`,
 //! `steps`, `wall_s`, `particles`, `elements`, `threads`, `transport`, `energy`,

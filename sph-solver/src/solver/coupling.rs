@@ -114,7 +114,7 @@ pub struct Adopted {
     pub density: f64,
     pub smoothing_length: f64,
     pub internal_energy: f64,
-    pub stress: materials::StressPoint,
+    pub stress: hvi_materials::StressPoint,
     pub pressure: f64,
     pub sound_speed: f64,
 }

@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use hvi_case::{Aabb, Shape, SphSettings, SymmetryPlane};
-use materials::Material;
-use sph_solver::Solver;
-use sph_solver::particles::{Particles, fill_shape};
+use hvi_materials::Material;
+use hvi_sph_solver::Solver;
+use hvi_sph_solver::particles::{Particles, fill_shape};
 
 /// The project's material library.
 pub fn library() -> BTreeMap<String, Material> {

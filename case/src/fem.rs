@@ -27,7 +27,7 @@
 //! point = [0.0, 0.0, 12.7e-3]
 //! ```
 //!
-//! A hybrid part (the hybrid zone of DESIGN.md, Coupling) replaces each element that
+//! A hybrid part (the hybrid zone of docs/design.md, Coupling) replaces each element that
 //! erodes by an SPH particle of the part `hybrid_part`; it needs erosion and SPH parts:
 //!
 //! ```toml
@@ -257,7 +257,7 @@ pub struct ErosionSettings {
     #[serde(default)]
     pub plastic_strain: Option<f64>,
     /// Erode elements whose material point has failed: spalled, or its ductile damage
-    /// reached 1 (`materials::Failure`).
+    /// reached 1 (`hvi_materials::Failure`).
     #[serde(default)]
     pub on_spall: bool,
 }

@@ -448,7 +448,7 @@ pub struct Advanced {
 }
 
 /// A particle of the hybrid zone: the state of an FE element at t^{n+1} when it eroded,
-/// which the particle participant adds to its SPH part `part` (DESIGN.md, Coupling).
+/// which the particle participant adds to its SPH part `part` (docs/design.md, Coupling).
 /// Velocity at the half step n + ½ like every other record.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct NewParticle {

@@ -1,7 +1,7 @@
 //! Stability guards: the `[guards]` table of a case and the report of a tripped guard.
 //!
-//! Both solvers check their state after every step (`sph_solver::guards`,
-//! `fem_solver::guards`). A violation stops the run with one line naming the particle,
+//! Both solvers check their state after every step (`hvi_sph_solver::guards`,
+//! `hvi_fem_solver::guards`). A violation stops the run with one line naming the particle,
 //! node or element, its part and position, the step and the time; the run writes a last
 //! ParaView frame of that state and a `FAILED` file, and the command exits non-zero.
 //!

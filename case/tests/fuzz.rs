@@ -4,7 +4,7 @@
 //! or the material library), with a line inside that file, and a line for every TOML
 //! syntax error. `fuzz/corpus/case/` holds the inputs that found bugs and a few others,
 //! re-checked by `corpus_cases_keep_the_contract`.
-#[path = "../../../fuzz/harness.rs"]
+#[path = "../../fuzz/harness.rs"]
 mod harness;
 
 use std::path::{Path, PathBuf};
@@ -20,7 +20,7 @@ use harness::{COMMON_TOKENS, Verdict, corpus, fuzz, text_inputs};
 const DEFAULT_CASES: u64 = 3000;
 
 fn cases_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases")
 }
 
 /// Name the inputs are loaded under: in `cases/`, so a mutated case finds the real
@@ -212,7 +212,7 @@ fn case_loader_survives_fuzzing() {
 /// `ok-*` files load; `err-*` files are rejected with the file and the line.
 #[test]
 fn corpus_cases_keep_the_contract() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/case");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/case");
     for (name, text) in corpus(&dir) {
         let input = CaseInput {
             text,

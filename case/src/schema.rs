@@ -1,7 +1,7 @@
 //! The case file schema (TOML). Every table rejects unknown keys. SI units throughout.
 use std::collections::BTreeMap;
 
-use materials::Material;
+use hvi_materials::Material;
 use serde::{Deserialize, Serialize};
 
 /// A whole case file.
@@ -51,8 +51,8 @@ pub struct Case {
     /// Experimental reference values by metric name (same names as `metrics.json`).
     #[serde(default)]
     pub reference: BTreeMap<String, f64>,
-    /// The reference paper's own simulation results by metric name (REFERENCE.md), for
-    /// the report's second comparison column; empty for most cases.
+    /// The reference paper's own simulation results by metric name (docs/reference.md,
+    /// Cases 1 and 2), for the report's second comparison column; empty for most cases.
     #[serde(default)]
     pub paper: BTreeMap<String, f64>,
     /// Limits of the stability guards checked every step.
@@ -102,7 +102,7 @@ pub fn step_towards(stable_dt: f64, remaining: f64) -> f64 {
     (remaining / steps).min(stable_dt)
 }
 
-/// SPH settings (defaults follow DESIGN.md).
+/// SPH settings (defaults follow docs/design.md, Physics).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SphSettings {
@@ -355,7 +355,7 @@ pub struct Aabb {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum MetricsSettings {
-    /// Debris-cloud metrics of REFERENCE.md (sphere on plate).
+    /// Debris-cloud metrics of docs/reference.md, Metric definitions (sphere on plate).
     DebrisCloud(DebrisCloudSettings),
     /// Whipple shield (sphere on a bumper, debris on a rear wall): the bumper and
     /// rear-wall holes, the primary and secondary clouds' fast mass fractions.
@@ -440,7 +440,7 @@ pub struct TaylorBarSettings {
     pub axis: Axis,
 }
 
-/// Debris-cloud metric settings; the named thresholds of REFERENCE.md.
+/// Debris-cloud metric settings; the named thresholds of docs/reference.md, Metric definitions.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DebrisCloudSettings {
@@ -471,7 +471,7 @@ pub struct DebrisCloudSettings {
     pub arrival_threshold: f64,
 }
 
-/// Whipple-shield metrics (REFERENCE.md, case 2). The holes are measured as the
+/// Whipple-shield metrics (docs/reference.md, Case 2). The holes are measured as the
 /// crater of [`DebrisCloudSettings`] in each plate's original slab; the primary cloud
 /// is the SPH material between the bumper's rear face and the rear wall's front face,
 /// taken at the last frame before its front (the `tail_fraction` mass quantile)

@@ -33,7 +33,7 @@ pub use schema::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use materials::Material;
+use hvi_materials::Material;
 use serde::de::DeserializeOwned;
 use toml::Value;
 

@@ -1,6 +1,6 @@
 //! The case loader: a valid case, each kind of malformed case (file, key and line of the
 //! error), presets, overrides and their addressing.
-mod common;
+use crate::common;
 
 use approx::assert_relative_eq;
 use common::*;

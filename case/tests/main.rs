@@ -1,0 +1,5 @@
+//! The integration tests of `hvi-case`, one test binary: each module is one area.
+
+mod common;
+mod fuzz;
+mod load;

@@ -1,0 +1,3 @@
+//! The integration tests of `hvi-protocol`, one test binary: each module is one area.
+
+mod shm;

@@ -1,0 +1,15 @@
+//! The integration tests of `hvi-e2e`, one test binary: each module is one area.
+
+mod bad_input;
+mod bench;
+mod coupled;
+mod guards;
+mod hybrid;
+mod interrupt;
+mod plots;
+mod restart;
+mod shipped_cases;
+mod sibeaud_coupled;
+mod sibeaud_smoke;
+mod stress;
+mod verification;
