@@ -1,6 +1,6 @@
 //! The verification cases of `cases/` run to their end with their default resolution,
 //! checked against the acceptance tolerances of the FE solver's issue. Run them in
-//! release (`cargo test --release -p hvi-fem-solver --test cases`); each takes seconds.
+//! release (`cargo test --release -p hvi-fem-solver --test fem cases::`); each takes seconds.
 use crate::common;
 
 use std::sync::OnceLock;
