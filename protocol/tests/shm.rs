@@ -351,7 +351,7 @@ fn spawn_child(run: &ShmRun, name: &str) -> Arc<Mutex<Child>> {
     let child = Command::new(std::env::current_exe().unwrap())
         .args([
             "--exact",
-            "child_participant",
+            "shm::child_participant",
             "--nocapture",
             "--test-threads=1",
         ])
