@@ -56,6 +56,59 @@ fn elastic_wave_speed_amplitude_and_energy() {
     assert!(rel <= 0.005, "energy balance error {:.4} %", 100.0 * rel);
 }
 
+/// Observed order of convergence of the FE wave speed on the elastic-wave case.
+///
+/// Central differences on lumped-mass linear elements disperse a wave of wavenumber k
+/// as c_h / c = (2 / (ν k h)) asin(ν sin(k h / 2)) ≈ 1 − (1 − ν²) (k h)² / 24 (ν the
+/// Courant number): the pulse lags, and its speed error falls as h². On 100, 200 and 400
+/// elements over the 40 mm bar the error is −2.0 %, −0.18 % and −0.034 % (observed
+/// orders 3.5 and 2.4, the coarsest pulse still pre-asymptotic); finer than that the
+/// peak-time measurement sits at +1e-4 relative, so the sequence stops at 400. The test
+/// holds the error negative (lagging, as the dispersion relation says) and the observed
+/// order p = log2(e(h) / e(h/2)) at least 1.8 on both refinements: a first-order
+/// regression in the element or the time integration fails it.
+#[test]
+fn elastic_wave_speed_converges_at_second_order() {
+    let case = common::cases_dir().join("elastic-wave-fe.toml");
+    // c_L = √((K + 4G/3)/ρ), K = E/(3(1 − 2ν)), from the material's constants.
+    let (k, g, rho): (f64, f64, f64) = (69.0e9 / (3.0 * (1.0 - 2.0 * 0.33)), 27.6e9, 2703.0);
+    let exact = ((k + 4.0 * g / 3.0) / rho).sqrt();
+    let errors: Vec<f64> = [100, 200, 400]
+        .iter()
+        .map(|&n| {
+            let out = common::scratch(&format!("elastic-wave-order-{n}"));
+            let summary = run_file(
+                &case,
+                None,
+                &[format!("fem.parts[0].mesh.elements=[1, 1, {n}]")],
+                &RunOptions {
+                    out: Some(out),
+                    threads: 1,
+                    progress: false,
+                    checkpoint: Default::default(),
+                },
+            )
+            .unwrap_or_else(|e| panic!("{e}"));
+            (summary.values.metrics["wave_speed_m_s"] - exact) / exact
+        })
+        .collect();
+    for (n, e) in [100, 200, 400].iter().zip(&errors) {
+        assert!(
+            *e < 0.0,
+            "{n} elements: the pulse should lag, error {e:+.3e}"
+        );
+    }
+    for pair in errors.windows(2) {
+        let order = (pair[0] / pair[1]).log2();
+        assert!(
+            order >= 1.8,
+            "observed order {order:.2} (errors {:+.3e} -> {:+.3e}), expected about 2",
+            pair[0],
+            pair[1]
+        );
+    }
+}
+
 #[test]
 fn elastic_wave_exact_reference_matches_the_case_file() {
     // c_L = √((K + 4G/3)/ρ) with K = E/(3(1 − 2ν)) of Al6061-T6: 6216 m/s as written in
