@@ -33,6 +33,7 @@ pub fn in_contact(interfaces: &[Interface], part: &str) -> bool {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TiedInterface {
+    /// SPH part of the slave particles (a `[[parts]]` name).
     pub sph_part: String,
     /// Master face-segment set of the structure (`<fe part>.<face>` for generated
     /// meshes, e.g. `bar.zmin`, or a `*SET_SEGMENT` name).
@@ -54,6 +55,7 @@ pub struct PenaltyInterface {
     /// SPH parts whose particles meet the faces; empty: every SPH part.
     #[serde(default)]
     pub sph_parts: Vec<String>,
+    /// Master face-segment set of the structure, as [`TiedInterface::fe_segments`].
     pub fe_segments: String,
     /// Bonded: the particles inside `slaves` are held to their projection points on the
     /// faces by the penalty spring in every direction (an alternative to tied, and the
@@ -98,25 +100,36 @@ pub enum MockPartner {
     LoadHistory(LoadHistoryMock),
 }
 
+/// A rigid plane wall played as the structure (see [`MockPartner::RigidWall`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RigidWallMock {
+    /// Normal of the wall plane.
     pub axis: Axis,
+    /// Coordinate of the wall plane along `axis` at t = 0 (m).
     pub position: f64,
+    /// Side of the plane that the wall's material is on (default [`Side::Above`]); the
+    /// faces' normals point towards it.
     #[serde(default)]
     pub keep: Side,
     /// In-plane bounds (m) in increasing axis order (x, y for a z wall).
     pub min: [f64; 2],
+    /// In-plane upper bounds (m), in the order of `min`.
     pub max: [f64; 2],
+    /// Number of faces along each in-plane axis, in the order of `min` (each ≥ 1).
     pub divisions: [usize; 2],
     /// Prescribed wall velocity (m/s).
     #[serde(default)]
     pub velocity: [f64; 3],
 }
 
+/// A scripted pressure history played as the particles (see
+/// [`MockPartner::LoadHistory`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LoadHistoryMock {
+    /// Face-segment set of the structure that the pressure loads (`<fe part>.<face>` or a
+    /// `*SET_SEGMENT` name).
     pub fe_segments: String,
     /// (time s, pressure Pa) pairs, linear in between, zero after the last.
     pub pressure: Vec<[f64; 2]>,
@@ -127,6 +140,8 @@ pub struct LoadHistoryMock {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphGauge {
+    /// Gauge name, the column prefix in `gauges.csv`.
     pub name: String,
+    /// Point the gauge samples (m).
     pub point: [f64; 3],
 }

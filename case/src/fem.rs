@@ -58,8 +58,10 @@ pub struct FemModel {
     /// (LS-DYNA theory manual, solid time step; default 0.9 as LS-DYNA's TSSFAC).
     #[serde(default = "default_cfl")]
     pub cfl: f64,
+    /// Hourglass control of the one-point hexahedra (viscous, κ = 0.1 by default).
     #[serde(default)]
     pub hourglass: HourglassSettings,
+    /// Artificial bulk viscosity (LS-DYNA defaults).
     #[serde(default)]
     pub bulk_viscosity: BulkViscositySettings,
     /// Element erosion; absent: elements never erode.
@@ -71,11 +73,15 @@ pub struct FemModel {
     /// Merge coincident nodes of different parts (conformal meshes become one body).
     #[serde(default = "default_true")]
     pub merge_nodes: bool,
+    /// FE parts (`[[fem.parts]]`).
     pub parts: Vec<FemPart>,
+    /// Nodal constraints (`[[fem.constraints]]`).
     #[serde(default)]
     pub constraints: Vec<Constraint>,
+    /// Frictionless rigid plane the model may hit (`[fem.rigid_wall]`); none by default.
     #[serde(default)]
     pub rigid_wall: Option<RigidWall>,
+    /// Gauges whose stress and velocity go to `gauges.csv` (`[[fem.gauges]]`).
     #[serde(default)]
     pub gauges: Vec<Gauge>,
 }
@@ -91,9 +97,12 @@ fn default_true() -> bool {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FemPart {
+    /// Part name, unique over SPH and FE parts; it prefixes the part's node and segment sets
+    /// (`P.zmin`).
     pub name: String,
     /// Name of a material in the library or in `[materials]`.
     pub material: String,
+    /// Where the part's mesh comes from: a generated box or cylinder, or a mesh file.
     pub mesh: MeshSource,
     /// Initial velocity (m/s).
     #[serde(default)]
@@ -134,12 +143,16 @@ pub enum MeshSource {
     /// Structured box (also plates and bars): `elements` per axis, optional geometric
     /// grading and a rectangular opening through one axis.
     Box {
+        /// Lowest corner (m).
         min: [f64; 3],
+        /// Highest corner (m).
         max: [f64; 3],
+        /// Number of elements along x, y and z (each ≥ 1).
         elements: [usize; 3],
         /// Ratio of the last to the first element size along each axis (1 = uniform).
         #[serde(default = "unit_grading")]
         grading: [f64; 3],
+        /// Rectangular opening through the box; none by default.
         #[serde(default)]
         opening: Option<Opening>,
     },
@@ -147,20 +160,28 @@ pub enum MeshSource {
     Cylinder {
         /// Centre of the base face (m).
         base: [f64; 3],
+        /// Direction of the cylinder axis, from `base` towards +axis.
         axis: Axis,
+        /// Radius (m).
         radius: f64,
+        /// Length along `axis` (m).
         length: f64,
         /// Elements along each side of the inner square, per quarter.
         elements_square: usize,
         /// Elements from the inner square to the mantle.
         elements_radial: usize,
+        /// Elements along the axis.
         elements_axial: usize,
+        /// Full cylinder or one quarter (default full).
         #[serde(default)]
         sector: Sector,
     },
     /// A mesh file, relative to the case file: LS-DYNA keyword (`.k`, `.key`, `.dyn`)
     /// or Gmsh 4 ASCII (`.msh`).
-    File { path: String },
+    File {
+        /// Path of the mesh file, relative to the case file.
+        path: String,
+    },
 }
 
 fn unit_grading() -> [f64; 3] {
@@ -172,8 +193,10 @@ fn unit_grading() -> [f64; 3] {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Sector {
+    /// The full circle: four quarters.
     #[default]
     Full,
+    /// One quarter, in the first quadrant of the two axes normal to the cylinder axis.
     Quarter,
 }
 
@@ -182,9 +205,12 @@ pub enum Sector {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Opening {
+    /// Axis the opening goes through (default z).
     #[serde(default = "z_axis")]
     pub axis: Axis,
+    /// Lower bounds in the other two axes (m), in increasing axis order.
     pub min: [f64; 2],
+    /// Upper bounds in the other two axes (m), in increasing axis order.
     pub max: [f64; 2],
 }
 
@@ -196,6 +222,7 @@ fn z_axis() -> Axis {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HourglassSettings {
+    /// Resistance form (viscous by default).
     #[serde(default)]
     pub form: HourglassForm,
     /// Coefficient κ (LS-DYNA QM; 0.1 is the usual viscous value, 0.03–0.1 stiffness).
@@ -293,13 +320,16 @@ fn default_quiet_stress() -> f64 {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Constraint {
+    /// What the constraint fixes (TOML key `type`).
     #[serde(rename = "type")]
     pub kind: ConstraintKind,
     /// Plane normal (symmetry: the fixed direction; selection plane for `position`).
     #[serde(default)]
     pub axis: Option<Axis>,
+    /// Coordinate of the selection plane along `axis` (m); exclusive with `node_set`.
     #[serde(default)]
     pub position: Option<f64>,
+    /// Node set whose nodes are constrained (e.g. `bar.zmin`); exclusive with `position`.
     #[serde(default)]
     pub node_set: Option<String>,
 }
@@ -319,9 +349,12 @@ pub enum ConstraintKind {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RigidWall {
+    /// Normal of the wall plane.
     pub axis: Axis,
+    /// Coordinate of the wall plane along `axis` (m); default 0.
     #[serde(default)]
     pub position: f64,
+    /// Side of the plane that holds the model (default [`Side::Above`]).
     #[serde(default)]
     pub keep: Side,
 }
@@ -331,6 +364,8 @@ pub struct RigidWall {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Gauge {
+    /// Gauge name, the column prefix in `gauges.csv`.
     pub name: String,
+    /// Point the gauge samples (m).
     pub point: [f64; 3],
 }

@@ -96,25 +96,59 @@ pub fn largest_initial_speed(case: &crate::Case) -> f64 {
 #[derive(Clone, Debug, PartialEq)]
 pub enum GuardKind {
     /// A field that is NaN or infinite (`what` names it).
-    NonFinite { what: &'static str },
+    NonFinite {
+        /// Name of the field, e.g. `position` or `internal energy`.
+        what: &'static str,
+    },
     /// SPH density (kg/m³) not above `limit` = `density_min` · ρ0.
-    DensityCollapse { density: f64, limit: f64 },
+    DensityCollapse {
+        /// Density measured (kg/m³).
+        density: f64,
+        /// Density floor (kg/m³).
+        limit: f64,
+    },
     /// SPH density (kg/m³) above `limit` = `density_max` · ρ0.
-    DensityCap { density: f64, limit: f64 },
+    DensityCap {
+        /// Density measured (kg/m³).
+        density: f64,
+        /// Density cap (kg/m³).
+        limit: f64,
+    },
     /// SPH speed (m/s) above `limit` = `speed_factor` · (v_max + c_max) at t = 0.
-    Speed { speed: f64, limit: f64 },
+    Speed {
+        /// Speed measured, |v| (m/s).
+        speed: f64,
+        /// Speed bound (m/s).
+        limit: f64,
+    },
     /// Stable time step (s) below `limit` = `dt_floor` · the first stable step.
-    TimeStep { dt: f64, limit: f64 },
+    TimeStep {
+        /// Stable time step measured (s).
+        dt: f64,
+        /// Time-step floor (s).
+        limit: f64,
+    },
     /// Neighbour count above `limit` = `max_neighbours`.
-    Neighbours { count: u32, limit: u32 },
+    Neighbours {
+        /// Neighbours counted (–).
+        count: u32,
+        /// Neighbour cap (–).
+        limit: u32,
+    },
     /// Total energy `total` (J) grew above `initial` · (1 + `limit`).
     EnergyGrowth {
+        /// Total energy at the start (J).
         initial: f64,
+        /// Total energy now (J).
         total: f64,
+        /// Allowed relative growth (–), `energy_growth`.
         limit: f64,
     },
     /// An FE element whose volume (m³) is no longer positive.
-    Inverted { volume: f64 },
+    Inverted {
+        /// Element volume (m³), ≤ 0.
+        volume: f64,
+    },
 }
 
 impl GuardKind {
@@ -178,8 +212,11 @@ impl std::fmt::Display for GuardKind {
 /// What a guard names: an SPH particle, an FE node or an FE element, by its id.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Culprit {
+    /// An SPH particle, by its particle id.
     Particle(u64),
+    /// An FE node, by its mesh node id.
     Node(u64),
+    /// An FE element, by its mesh element id.
     Element(u64),
 }
 
@@ -200,8 +237,11 @@ impl std::fmt::Display for Culprit {
     kind.name(), position[0], position[1], position[2]
 )]
 pub struct GuardViolation {
+    /// Which guard tripped, with the value it measured and its limit.
     pub kind: GuardKind,
+    /// The particle, node or element that tripped it.
     pub culprit: Culprit,
+    /// Name of the culprit's part.
     pub part: String,
     /// Position of the particle or node, or the element's centroid (m).
     pub position: [f64; 3],

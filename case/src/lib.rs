@@ -43,6 +43,8 @@ use overrides::{Origin, Origins};
 /// A case file that parsed and validated, with presets and overrides applied.
 #[derive(Clone, Debug)]
 pub struct LoadedCase {
+    /// The case as run: parsed, with the resolution preset and the `--set` overrides applied,
+    /// and validated.
     pub case: Case,
     /// Path of the case file as given.
     pub path: PathBuf,
@@ -83,11 +85,13 @@ pub struct LoadOptions {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{}", self.one_line())]
 pub struct CaseError {
+    /// File the error is in: the case file as given, or the material library it names.
     pub file: PathBuf,
     /// Dotted key path (`sph.cfl`, `parts[1].spacing`), where known.
     pub key: Option<String>,
     /// 1-based line in `file`, where known.
     pub line: Option<usize>,
+    /// What is wrong, for the user.
     pub message: String,
 }
 

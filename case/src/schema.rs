@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 pub struct Case {
     /// Case name written into `metrics.json` (e.g. `sibeaud-2003`).
     pub name: String,
+    /// Free-text description of the case, printed by `coupler run` when it starts.
     #[serde(default)]
     pub description: String,
     /// Material library file, relative to the case file (default `materials.toml`).
@@ -18,9 +19,12 @@ pub struct Case {
     /// Materials defined in the case itself; they shadow library entries of the same name.
     #[serde(default)]
     pub materials: BTreeMap<String, Material>,
+    /// Time control: end, output and history intervals, measurement time (`[time]`).
     pub time: TimeSettings,
+    /// SPH settings (`[sph]`); defaults as [`SphSettings::default`].
     #[serde(default)]
     pub sph: SphSettings,
+    /// SPH parts (`[[parts]]`), each a body filled with particles.
     #[serde(default)]
     pub parts: Vec<Part>,
     /// FE model (meshes, parts, constraints, gauges); absent for SPH-only cases. An FE
@@ -249,6 +253,7 @@ impl Default for SphSettings {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum KernelKind {
+    /// Cubic B-spline (M4) kernel of Monaghan & Lattanzio (1985), support 2h.
     CubicSpline,
 }
 
@@ -256,9 +261,11 @@ pub enum KernelKind {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Part {
+    /// Part name, unique over SPH and FE parts (metrics and interfaces refer to it).
     pub name: String,
     /// Name of a material in the library or in `[materials]`.
     pub material: String,
+    /// Region the particles fill (full geometry; symmetry planes clip it).
     pub shape: Shape,
     /// Initial velocity (m/s).
     #[serde(default)]
@@ -275,19 +282,29 @@ pub struct Part {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Shape {
+    /// Sphere.
     Sphere {
+        /// Centre (m).
         center: [f64; 3],
+        /// Radius (m).
         radius: f64,
     },
+    /// Axis-aligned box.
     Box {
+        /// Lowest corner (m).
         min: [f64; 3],
+        /// Highest corner (m).
         max: [f64; 3],
     },
     /// Circular cylinder: `base` centre of one end face, `axis` direction, `length` along it.
     Cylinder {
+        /// Centre of the end face the cylinder starts from (m).
         base: [f64; 3],
+        /// Direction of the cylinder axis, from `base` towards +axis.
         axis: Axis,
+        /// Radius (m).
         radius: f64,
+        /// Length along `axis` (m).
         length: f64,
     },
 }
@@ -296,12 +313,16 @@ pub enum Shape {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Axis {
+    /// The x axis (index 0).
     X,
+    /// The y axis (index 1).
     Y,
+    /// The z axis (index 2).
     Z,
 }
 
 impl Axis {
+    /// Component index of the axis in a `[f64; 3]` vector: x 0, y 1, z 2.
     pub fn index(self) -> usize {
         match self {
             Axis::X => 0,
@@ -316,9 +337,14 @@ impl Axis {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VelocityPulse {
+    /// Axis of the pulse: both the velocity component it adds to and the coordinate s it
+    /// varies along.
     pub axis: Axis,
+    /// Centre of the pulse along `axis` (m).
     pub center: f64,
+    /// Full width of the pulse (m); the velocity is unchanged outside |s − center| < width/2.
     pub width: f64,
+    /// Peak velocity added (m/s), signed along +axis.
     pub amplitude: f64,
 }
 
@@ -327,9 +353,12 @@ pub struct VelocityPulse {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SymmetryPlane {
+    /// Normal of the plane.
     pub axis: Axis,
+    /// Coordinate of the plane along `axis` (m); default 0.
     #[serde(default)]
     pub position: f64,
+    /// Side of the plane that holds the material (default [`Side::Above`]).
     #[serde(default)]
     pub keep: Side,
 }
@@ -338,8 +367,10 @@ pub struct SymmetryPlane {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Side {
+    /// The side of larger coordinates (coordinate ≥ the plane's position).
     #[default]
     Above,
+    /// The side of smaller coordinates (coordinate ≤ the plane's position).
     Below,
 }
 
@@ -347,7 +378,9 @@ pub enum Side {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Aabb {
+    /// Lowest corner (m).
     pub min: [f64; 3],
+    /// Highest corner (m).
     pub max: [f64; 3],
 }
 
@@ -388,8 +421,11 @@ pub enum MetricsSettings {
 pub struct InterfacePulseSettings {
     /// SPH part whose material and initial pulse give the exact answers.
     pub sph_part: String,
+    /// `[[sph.gauges]]` name of the SPH gauge that sees the incident and reflected pulse.
     pub sph_gauge: String,
+    /// `[[fem.gauges]]` name of the FE gauge that sees the transmitted pulse.
     pub fe_gauge: String,
+    /// Axis the pulse runs along (default z).
     #[serde(default = "default_axis")]
     pub axis: Axis,
 }
@@ -399,7 +435,9 @@ pub struct InterfacePulseSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InterfaceShockSettings {
+    /// FE part the shock enters (a `[[fem.parts]]` name).
     pub target: String,
+    /// Axis the shock runs along (default z).
     #[serde(default = "default_axis")]
     pub axis: Axis,
     /// Time (s) at which the shock enters `target`; measured at contact + measure/2 and
@@ -412,7 +450,9 @@ pub struct InterfaceShockSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WallImpactSettings {
+    /// SPH part of the projectile (a `[[parts]]` name).
     pub projectile: String,
+    /// Impact axis: the momentum ratio is of the momentum component along it (default z).
     #[serde(default = "default_axis")]
     pub axis: Axis,
 }
@@ -424,8 +464,11 @@ pub struct WallImpactSettings {
 pub struct GaugeWaveSettings {
     /// Part whose material and initial pulse give the exact answers.
     pub part: String,
+    /// Gauge the pulse passes first (a `[[fem.gauges]]` name).
     pub near: String,
+    /// Gauge the pulse passes second (a `[[fem.gauges]]` name).
     pub far: String,
+    /// Axis the pulse runs along (default z).
     #[serde(default = "default_axis")]
     pub axis: Axis,
 }
@@ -434,6 +477,7 @@ pub struct GaugeWaveSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TaylorBarSettings {
+    /// The bar (an FE part name).
     pub part: String,
     /// Bar axis (the impact direction is along it, onto the rigid wall).
     #[serde(default = "default_axis")]
@@ -444,7 +488,9 @@ pub struct TaylorBarSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DebrisCloudSettings {
+    /// Projectile part name.
     pub projectile: String,
+    /// Target plate part name.
     pub target: String,
     /// Impact axis (the debris moves towards +axis).
     #[serde(default = "default_axis")]
@@ -480,16 +526,25 @@ pub struct DebrisCloudSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WhippleSettings {
+    /// Projectile part name.
     pub projectile: String,
+    /// Bumper (first plate) part name.
     pub bumper: String,
+    /// Rear-wall (second plate) part name.
     pub rear_wall: String,
     /// Impact axis (the debris moves towards +axis).
     #[serde(default = "default_axis")]
     pub axis: Axis,
+    /// Mass fraction in the tail that the cloud-front quantile leaves out (as
+    /// [`DebrisCloudSettings::tail_fraction`]).
     #[serde(default = "default_tail")]
     pub tail_fraction: f64,
+    /// Areal-density fraction of the undisturbed plate that closes a hole (as
+    /// [`DebrisCloudSettings::hole_density_threshold`]).
     #[serde(default = "default_hole_threshold")]
     pub hole_density_threshold: f64,
+    /// Half-width of each plate's slab, in multiples of its thickness, counted as plate (as
+    /// [`DebrisCloudSettings::slab_half_width`]).
     #[serde(default = "default_slab")]
     pub slab_half_width: f64,
     /// The rear-wall hole has stopped growing once its diameter stays within this
@@ -523,10 +578,15 @@ fn default_slab() -> f64 {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShockSettings {
+    /// Flyer part name.
     pub flyer: String,
+    /// Target part name, distinct from the flyer; the shock is measured in it.
     pub target: String,
+    /// Impact axis, along which the shock runs (default z).
     #[serde(default = "default_axis")]
     pub axis: Axis,
+    /// Time of first contact (s). Absent: an SPH run computes it from the geometry, an FE
+    /// run takes 0.
     #[serde(default)]
     pub contact_time: Option<f64>,
 }
@@ -535,7 +595,9 @@ pub struct ShockSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WaveSpeedSettings {
+    /// Part whose `velocity_pulse` is tracked.
     pub part: String,
+    /// Axis the pulse runs along (default z).
     #[serde(default = "default_axis")]
     pub axis: Axis,
 }

@@ -13,14 +13,21 @@ use serde_json::Value;
 /// One resolution's run.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct BenchRow {
+    /// Resolution preset of the run (a `[resolutions]` name).
     pub resolution: String,
+    /// SPH particles of the run (`metrics.json` `particles`).
     pub particles: u64,
+    /// FE elements of the run (`metrics.json` `elements`).
     pub elements: u64,
+    /// Steps taken.
     pub steps: u64,
+    /// Wall time of the run (s); NaN when `metrics.json` has none.
     pub wall_s: f64,
+    /// Worker threads of each solver.
     pub threads: u64,
     /// Largest relative energy error of the run.
     pub energy_error: f64,
+    /// Every numeric metric by name, in the units its name gives (`_mm`, `_km_s`, …).
     pub metrics: BTreeMap<String, f64>,
     /// Signed error against the reference (%), for metrics that have one.
     pub error_pct: BTreeMap<String, f64>,
@@ -31,8 +38,11 @@ pub struct BenchRow {
 pub struct BenchSpec {
     /// The `coupler` executable that runs each resolution.
     pub exe: PathBuf,
+    /// The case file.
     pub case: PathBuf,
+    /// Resolution presets to run, in order.
     pub resolutions: Vec<String>,
+    /// Output folder: one subfolder per resolution, `bench.md` and `bench.json`.
     pub out: PathBuf,
     /// Worker threads of each run.
     pub threads: usize,
@@ -43,20 +53,34 @@ pub struct BenchSpec {
 /// Why a resolution did not give a row.
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
+    /// Creating, reading or writing a file or folder, or starting the run's process,
+    /// failed.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file or folder concerned (the executable, for a process that did not start).
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
+    /// The `coupler run` of a resolution did not succeed.
     #[error("resolution `{resolution}`: the run failed ({status}); see {}", log.display())]
     Run {
+        /// The resolution preset.
         resolution: String,
+        /// How the process ended (its exit status).
         status: String,
+        /// The run's log (`OUT/<resolution>/bench-log.txt`).
         log: PathBuf,
     },
+    /// A run's `metrics.json` is not JSON.
     #[error("{}: {message}", path.display())]
-    Metrics { path: PathBuf, message: String },
+    Metrics {
+        /// The `metrics.json` file.
+        path: PathBuf,
+        /// The JSON parser's error.
+        message: String,
+    },
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> BenchError + '_ {

@@ -1,13 +1,17 @@
 //! Bilinear quadrilateral faces: shape functions, closest-point projection, normals,
 //! and a bucket grid to find the faces near a point.
+/// A 3-vector in the global frame (m, m/s or N, as the caller's quantity).
 pub type Vec3 = [f64; 3];
 
+/// a − b.
 pub fn sub(a: Vec3, b: Vec3) -> Vec3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
+/// Scalar product a·b.
 pub fn dot(a: Vec3, b: Vec3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
+/// Cross product a × b (right-handed).
 pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
     [
         a[1] * b[2] - a[2] * b[1],
@@ -15,6 +19,7 @@ pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
         a[0] * b[1] - a[1] * b[0],
     ]
 }
+/// Euclidean length |a|.
 pub fn norm(a: Vec3) -> f64 {
     dot(a, a).sqrt()
 }
@@ -48,7 +53,9 @@ fn evaluate(x: &[Vec3; 4], xi: f64, eta: f64) -> (Vec3, Vec3, Vec3) {
 /// Closest point of a face to a point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Projection {
+    /// Parametric coordinate ξ ∈ [−1, 1] of the closest point (from corner 0 towards corner 1).
     pub xi: f64,
+    /// Parametric coordinate η ∈ [−1, 1] of the closest point (from corner 0 towards corner 3).
     pub eta: f64,
     /// The closest point on the face.
     pub point: Vec3,

@@ -19,16 +19,23 @@ use crate::partner::{CouplerError, Partner};
 /// How the partners run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Transport {
+    /// Threads of this process, with crossbeam channels.
     Threads,
+    /// Child processes, with iceoryx2 shared memory.
     Shm,
 }
 
 /// What the partners need to load the same case as the master.
 #[derive(Clone, Debug)]
 pub struct LaunchSpec {
+    /// The case file, as given to the master.
     pub case: PathBuf,
+    /// Resolution preset (`--resolution`), if any.
     pub resolution: Option<String>,
+    /// `--set KEY=VALUE` overrides, in order.
     pub set: Vec<String>,
+    /// Accept settings outside the known-stable range (`--unsafe`, see
+    /// [`hvi_case::LoadOptions::allow_unsafe`]).
     pub allow_unsafe: bool,
     /// Threads of each solver.
     pub threads: usize,
@@ -41,13 +48,19 @@ pub struct LaunchSpec {
 /// Which program plays each side.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Player {
+    /// The SPH solver (in this process, or the `sph-solver participant` process).
     Sph,
+    /// The FE solver (in this process, or the `fem-solver participant` process).
     Fem,
+    /// A rigid wall standing in for the structure (`[mock]` of type `rigid_wall`).
     MockWall,
+    /// A pressure history standing in for the particles (`[mock]` of type `load_history`).
     MockLoads,
 }
 
 impl Player {
+    /// Name of the participant (`sph-solver`, `fem-solver`, `mock-wall`, `mock-loads`): the
+    /// binary that plays a solver and the name the master expects at the other end.
     pub fn name(self) -> &'static str {
         match self {
             Player::Sph => "sph-solver",
@@ -170,7 +183,9 @@ impl Drop for Processes {
 /// their own once the channels drop; one stuck in a long computation is left to the
 /// process exit rather than waited for.
 pub struct Launched {
+    /// The particles' side (SPH or the load-history mock).
     pub particles: Partner,
+    /// The structure's side (FE or the rigid-wall mock).
     pub structure: Partner,
     threads: Vec<JoinHandle<()>>,
     processes: Processes,

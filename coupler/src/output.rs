@@ -14,9 +14,14 @@ use crate::partner::CouplerError;
 /// One `history.csv` row.
 #[derive(Debug)]
 pub struct HistoryRow<'a> {
+    /// Both partners' energy summaries and the interface's energy after the step.
     pub totals: &'a Totals,
+    /// Time step just taken (s).
     pub dt: f64,
+    /// Energy error: total energy now minus its value after the run's first step (J).
     pub energy_error: f64,
+    /// Work of the interface forces on the structure so far, Σ F·v^{n+½} Δt over the
+    /// interface nodes and steps (J).
     pub interface_work: f64,
 }
 
@@ -28,6 +33,8 @@ pub struct OutputMark {
     interface: u64,
 }
 
+/// The coupled run's own output files in its folder: `history.csv` and `interface.csv`
+/// open for appending, and `metrics.json` at the end.
 #[derive(Debug)]
 pub struct Output {
     dir: PathBuf,
@@ -98,10 +105,12 @@ impl Output {
         })
     }
 
+    /// The run's output folder.
     pub fn dir(&self) -> &Path {
         &self.dir
     }
 
+    /// Appends one row to `history.csv`.
     pub fn history_row(&mut self, r: &HistoryRow<'_>) -> Result<(), CouplerError> {
         let (p, s) = (&r.totals.particles, &r.totals.structure);
         let m = r.totals.momentum();
@@ -131,6 +140,10 @@ impl Output {
         .map_err(|e| CouplerError::io(&self.dir, e))
     }
 
+    /// Appends one row to `interface.csv`, after step `step` (steps completed) at `time` (s):
+    /// the step `dt` (s), the work of the interface forces on the structure in the step and
+    /// so far (J), the impulse they gave it, Σ F ½(Δt^{n−½} + Δt^{n+½}) (N s), and the number
+    /// of penalty pairs in contact (or bonded).
     #[allow(clippy::too_many_arguments)]
     pub fn interface_row(
         &mut self,
@@ -150,6 +163,7 @@ impl Output {
         .map_err(|e| CouplerError::io(&self.dir, e))
     }
 
+    /// Flushes both CSV files.
     pub fn flush(&mut self) -> Result<(), CouplerError> {
         self.history
             .flush()

@@ -11,22 +11,35 @@ pub enum CouplerError {
     /// A partner failed, died, hung or broke the protocol.
     #[error("{partner} at step {step}: {message}")]
     Partner {
+        /// Name of the partner.
         partner: String,
+        /// Step at which it happened.
         step: u64,
+        /// What happened.
         message: String,
     },
+    /// An interface cannot be set up (a slave without a master face, a bad entry).
     #[error(transparent)]
     Interface(#[from] crate::interface::InterfaceError),
     /// The case cannot be run as a coupled case.
     #[error("{0}")]
     Setup(String),
+    /// Creating, reading or writing a file or folder failed.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file or folder concerned.
         path: std::path::PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
+    /// The run was asked to stop (Ctrl-C) and stopped between two steps.
     #[error("interrupted at step {step} (t = {time:.6e} s)")]
-    Interrupted { step: u64, time: f64 },
+    Interrupted {
+        /// Steps completed.
+        step: u64,
+        /// Time reached (s).
+        time: f64,
+    },
     /// A checkpoint to restart from is unusable (or one could not be written); names
     /// the file.
     #[error(transparent)]
@@ -34,6 +47,7 @@ pub enum CouplerError {
 }
 
 impl CouplerError {
+    /// An [`CouplerError::Io`] about `path`.
     pub fn io(path: &std::path::Path, source: std::io::Error) -> Self {
         CouplerError::Io {
             path: path.to_path_buf(),
@@ -44,7 +58,9 @@ impl CouplerError {
 
 /// One participant as the master sees it.
 pub struct Partner {
+    /// Name the coupler expects at the other end (`sph-solver`, `fem-solver`, …).
     pub name: String,
+    /// Which side of the interface it plays.
     pub role: Role,
     /// Its output folder below the run's (`sph`, `fem`, `mock`): where its part of a
     /// coupled checkpoint goes.
@@ -105,6 +121,7 @@ impl Partner {
         self.error(step, message)
     }
 
+    /// Sends `message` to the participant.
     pub fn send(&mut self, message: Message) -> Result<(), CouplerError> {
         let step = message.header.step;
         self.channel

@@ -42,15 +42,21 @@ pub fn read_gauge(path: &Path, column: &str) -> Result<Series, CouplerError> {
 pub struct InterfacePulse {
     /// c_L of the SPH material (m/s).
     pub wave_speed: f64,
+    /// Centre of the initial pulse along the axis (m).
     pub pulse_centre: f64,
+    /// Width of the initial pulse along the axis (m).
     pub pulse_width: f64,
     /// Interface position along the axis (the SPH part's upper end) (m).
     pub interface: f64,
+    /// Position of the SPH gauge along the axis (m).
     pub sph_gauge: f64,
+    /// Position of the FE gauge along the axis (m).
     pub fe_gauge: f64,
 }
 
 impl InterfacePulse {
+    /// The timing of the case's pulse: the SPH part's material and `velocity_pulse`, its
+    /// upper face along `axis` as the interface, and the two gauges' positions.
     pub fn new(loaded: &LoadedCase, m: &InterfacePulseSettings) -> Result<Self, CouplerError> {
         let c = &loaded.case;
         let k = m.axis.index();

@@ -18,11 +18,16 @@ use crate::bench::BenchRow;
 /// Why the plots or the report could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
+    /// A plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] hvi_plot::PlotError),
+    /// Reading, decoding or writing a report file failed (an undecodable `bench.json`
+    /// comes as [`std::io::ErrorKind::InvalidData`]).
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file concerned.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },

@@ -6,9 +6,11 @@ use std::path::PathBuf;
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{}{}: {message}", file.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
 pub struct MeshError {
+    /// The mesh file.
     pub file: PathBuf,
     /// 1-based line, where known.
     pub line: Option<usize>,
+    /// What is wrong in it.
     pub message: String,
 }
 
@@ -18,12 +20,17 @@ pub enum FemError {
     /// The case asks for something the FE model cannot do.
     #[error("{}: key `{key}`: {message}", file.display())]
     Case {
+        /// The case file.
         file: PathBuf,
+        /// Dotted key path of the offending value (`fem.constraints[0].node_set`).
         key: String,
+        /// What is wrong, for the user.
         message: String,
     },
+    /// A mesh file that cannot be read.
     #[error(transparent)]
     Mesh(#[from] MeshError),
+    /// The case file did not load or validate.
     #[error(transparent)]
     Load(#[from] hvi_case::CaseError),
     /// A stability guard tripped (see [`crate::guards`]).
@@ -31,10 +38,16 @@ pub enum FemError {
     Guard(Box<hvi_case::guards::GuardViolation>),
     /// A time step the solver cannot take.
     #[error("time step {dt:e} s is not a finite positive number")]
-    BadStep { dt: f64 },
+    BadStep {
+        /// The step asked for (s).
+        dt: f64,
+    },
+    /// Creating or writing an output file or folder failed.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file concerned.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
     /// A checkpoint, or an output file to continue from one, is unusable.

@@ -152,7 +152,9 @@ fn b_component(y: &[f64; 8], z: &[f64; 8], out: &mut [f64; 8]) {
 /// with node coordinates split by component (`xyz[i][I]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gradient {
+    /// B_iI (m²): component i (x, y, z) of node I's gradient vector, ∂V/∂x_iI.
     pub b: [[f64; 8]; 3],
+    /// Element volume V (m³), V = Σ_I x_I B_xI.
     pub volume: f64,
 }
 

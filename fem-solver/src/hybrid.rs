@@ -53,13 +53,21 @@ pub struct ElementParticle {
 /// The element state that [`convert`] reads.
 #[derive(Clone, Copy, Debug)]
 pub struct ElementAtErosion<'a> {
+    /// Element index.
     pub element: usize,
+    /// The SPH part the particle joins (index into the case's `parts`).
     pub sph_part: usize,
+    /// Element mass m_e (kg).
     pub mass: f64,
+    /// Element volume V_e at the last update (m³).
     pub volume: f64,
+    /// Specific internal energy e (J/kg).
     pub energy: f64,
+    /// Material state: deviatoric stress, plastic strain, temperature, damage, failure.
     pub point: &'a StressPoint,
+    /// EOS pressure (Pa), compression positive.
     pub pressure: f64,
+    /// Longitudinal wave speed (m/s).
     pub sound_speed: f64,
     /// The 8 nodes' x^{n+1}.
     pub positions: [[f64; 3]; 8],

@@ -11,7 +11,9 @@ use crate::mesh::{Mesh, generate, gmsh, keyword};
 /// The assembled mesh and the reader warnings (one per skipped keyword, etc.).
 #[derive(Clone, Debug)]
 pub struct BuiltMesh {
+    /// The mesh of all FE parts, appended in part order.
     pub mesh: Mesh,
+    /// Reader warnings, one per skipped keyword or element type.
     pub warnings: Vec<String>,
 }
 

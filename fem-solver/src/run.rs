@@ -19,6 +19,7 @@ mod checkpoint;
 pub struct RunOptions {
     /// Output folder; `None` runs without writing files (tests, benchmarks).
     pub out: Option<std::path::PathBuf>,
+    /// Worker threads of the element and node loops.
     pub threads: usize,
     /// Progress lines on stderr (only when stderr is a terminal).
     pub progress: bool,
@@ -29,15 +30,21 @@ pub struct RunOptions {
 /// What a finished run reports.
 #[derive(Clone, Debug)]
 pub struct RunSummary {
+    /// Steps taken since t = 0 (those before a restart included).
     pub steps: u64,
+    /// Wall time of the run (s).
     pub wall_s: f64,
+    /// Number of elements of the mesh (eroded ones included).
     pub elements: usize,
+    /// Number of nodes of the mesh.
     pub nodes: usize,
     /// Energy at the first and the last recorded instant.
     pub initial: EnergyState,
+    /// Energy at the last recorded instant.
     pub last: EnergyState,
     /// Largest |total − external work − initial (total − external work)| over the run (J).
     pub max_energy_error: f64,
+    /// The case's metrics and their reference values.
     pub values: MetricValues,
     /// The `metrics.json` document.
     pub json: serde_json::Value,

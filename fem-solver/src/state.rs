@@ -5,8 +5,11 @@ use hvi_materials::Material;
 /// One FE part as the solver sees it.
 #[derive(Clone, Debug)]
 pub struct SolverPart {
+    /// Part name (`[[fem.parts]]` `name`).
     pub name: String,
+    /// Name of the part's material in the library or `[materials]`.
     pub material_name: String,
+    /// The part's material.
     pub material: Material,
 }
 
@@ -15,15 +18,21 @@ pub struct SolverPart {
 pub struct EnergyState {
     /// Time of the state (s).
     pub time: f64,
+    /// Kinetic energy ½ Σ m v^{n−½}·v^{n+½} (J), added mass included.
     pub kinetic: f64,
+    /// Internal energy Σ m e of the standing elements (J).
     pub internal: f64,
+    /// Hourglass energy: work of the hourglass forces (J).
     pub hourglass: f64,
+    /// Eroded account: internal and hourglass energy of the elements when they eroded (J);
+    /// elements of hybrid parts that became particles are not in it (see `converted`).
     pub eroded: f64,
     /// Converted account of the hybrid zone (see [`crate::hybrid`]).
     #[serde(default)]
     pub converted: f64,
     /// Work done on the model by external nodal forces and the rigid wall.
     pub external_work: f64,
+    /// Linear momentum (kg m/s), global frame.
     pub momentum: [f64; 3],
 }
 
@@ -78,8 +87,12 @@ pub struct StageTimes {
 /// A gauge resolved to the element and node nearest its point.
 #[derive(Clone, Debug)]
 pub struct GaugePoint {
+    /// Gauge name (`[[fem.gauges]]` `name`).
     pub name: String,
+    /// The gauge's point (m).
     pub point: [f64; 3],
+    /// Index of the element whose reference centroid is nearest the point.
     pub element: usize,
+    /// Index of the node nearest the point.
     pub node: usize,
 }

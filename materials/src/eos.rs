@@ -9,8 +9,12 @@ pub struct MieGruneisen {
     pub c: f64,
     /// Us–up slope coefficients S1, S2, S3 (–).
     pub s1: f64,
+    /// Second Us–up coefficient S2 (–), of the term S2μ²/(μ + 1) in the compression
+    /// denominator; 0 by default (a linear Us–up fit).
     #[serde(default)]
     pub s2: f64,
+    /// Third Us–up coefficient S3 (–), of the term S3μ³/(μ + 1)² in the compression
+    /// denominator; 0 by default.
     #[serde(default)]
     pub s3: f64,
     /// Grüneisen gamma γ0 (–).
@@ -93,9 +97,12 @@ impl MieGruneisen {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Eos {
+    /// Mie–Grüneisen EOS with a Us–up Hugoniot as reference (LS-DYNA `*EOS_GRUNEISEN`, see
+    /// [`Eos::evaluate`]). TOML: `eos = { type = "mie_gruneisen", c = …, s1 = …, gamma0 = … }`.
     MieGruneisen(MieGruneisen),
     /// P = K μ (small-strain elastic verification problems).
     Linear {
+        /// Bulk modulus K (Pa).
         bulk_modulus: f64,
     },
 }

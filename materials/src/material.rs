@@ -9,6 +9,7 @@ use crate::{Eos, EosState, Strength, Sym3, VelocityGradient};
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Spall {
+    /// No spall: the tension is not limited and the point never fails by it.
     #[default]
     None,
     /// Pressure cut-off with LS-DYNA spall-type-2 semantics: once the pressure falls
@@ -16,19 +17,28 @@ pub enum Spall {
     /// deviatoric stress are zeroed from then on, compression is still carried.
     /// (Detection on the pressure, see [`Material::pressure`].) TOML:
     /// `spall = { type = "pressure_cutoff", pressure = -1.2e9 }`.
-    PressureCutoff { pressure: f64 },
+    PressureCutoff {
+        /// Cut-off pressure (Pa), negative (tension).
+        pressure: f64,
+    },
     /// LS-DYNA's spall type 2 in full, detection included (`*MAT_JOHNSON_COOK`,
     /// `SPALL = 2`): the point fails for good once its largest principal stress
     /// `σ_max = −P + λ_max(S)` (tension positive) reaches `−pressure`; afterwards as
     /// [`Spall::PressureCutoff`]. Where the deviator pulls along the largest tension
     /// (uniaxial strain in tension, a stretched lip) it fails before the pressure alone
     /// reaches the cut-off. TOML: `spall = { type = "principal_stress", pressure = -1.2e9 }`.
-    PrincipalStress { pressure: f64 },
+    PrincipalStress {
+        /// Cut-off pressure (Pa), negative: the point fails once σ_max ≥ −`pressure`.
+        pressure: f64,
+    },
     /// LS-DYNA's spall type 1 (`*MAT_JOHNSON_COOK`, `SPALL = 1`): the tensile pressure
     /// is limited, `P = max(P, pressure)` (`pressure` negative, Pa), and the point never
     /// fails by it: it keeps its deviatoric stress, and only a ductile [`Failure`] model
     /// lets it separate. TOML: `spall = { type = "pressure_limit", pressure = -1.2e9 }`.
-    PressureLimit { pressure: f64 },
+    PressureLimit {
+        /// Lowest pressure carried (Pa), negative (tension).
+        pressure: f64,
+    },
 }
 
 impl Spall {
@@ -52,11 +62,15 @@ impl Spall {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Failure {
+    /// No ductile failure: the damage D stays 0.
     #[default]
     None,
     /// A constant failure strain, `ε_f = strain` (D = ε̄p/ε_f). TOML:
     /// `failure = { type = "plastic_strain", strain = 0.3 }`.
-    PlasticStrain { strain: f64 },
+    PlasticStrain {
+        /// Failure strain ε_f (–), the effective plastic strain at which D = 1.
+        strain: f64,
+    },
     /// Johnson & Cook (1985), "Fracture characteristics of three metals subjected to
     /// various strains, strain rates, temperatures and pressures", Eng. Fract. Mech. 21:
     ///
@@ -69,10 +83,15 @@ pub enum Failure {
     /// temperature. TOML: `failure = { type = "johnson_cook", d1 = 0.13, d2 = 0.13,
     /// d3 = -1.5, d4 = 0.011, d5 = 0.0, reference_strain_rate = 1.0 }`.
     JohnsonCook {
+        /// D1 (–), constant term of the triaxiality factor.
         d1: f64,
+        /// D2 (–), amplitude of the exponential triaxiality term.
         d2: f64,
+        /// D3 (–), triaxiality exponent coefficient (negative for metals).
         d3: f64,
+        /// D4 (–), strain-rate coefficient.
         d4: f64,
+        /// D5 (–), thermal coefficient.
         d5: f64,
         /// ε̇0 (1/s).
         reference_strain_rate: f64,
@@ -162,13 +181,17 @@ pub struct Material {
     /// Melting temperature Tm (K); strength is zero at and above it. None: never melts.
     #[serde(default)]
     pub melt_temperature: Option<f64>,
+    /// Equation of state, the pressure P(ρ, e).
     pub eos: Eos,
+    /// Strength model, the deviatoric response.
     pub strength: Strength,
+    /// Spall (tensile failure) model (none by default).
     #[serde(default)]
     pub spall: Spall,
     /// Ductile failure (none by default).
     #[serde(default)]
     pub failure: Failure,
+    /// Where the temperature comes from ([`Heating::InternalEnergy`] by default).
     #[serde(default)]
     pub heating: Heating,
 }
@@ -179,6 +202,7 @@ pub struct Material {
 pub struct MaterialError {
     /// Key path inside the material table, e.g. `eos.c`.
     pub key: String,
+    /// What is wrong with the value, for the user.
     pub message: String,
 }
 

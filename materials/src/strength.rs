@@ -29,9 +29,11 @@ fn unit_rate() -> f64 {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Strength {
+    /// Johnson–Cook flow stress with J2 radial return (see [`JohnsonCook::flow_stress`]).
     JohnsonCook(JohnsonCook),
     /// Constant yield stress (Pa).
     ElasticPerfectlyPlastic {
+        /// Yield stress σy (Pa).
         yield_stress: f64,
     },
     /// Linear elastic deviatoric response, never yields.

@@ -14,18 +14,22 @@ use crate::canvas::{
 /// non-finite point (or, on a log axis, a non-positive one) breaks the line.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Series {
+    /// Legend entry of the line.
     pub name: String,
+    /// The `(x, y)` points in drawing order.
     pub points: Vec<(f64, f64)>,
 }
 
 /// A chart of several series with a legend right of it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LineChart {
+    /// Title above the chart.
     pub title: String,
     /// Horizontal axis label, with its unit.
     pub x_label: String,
     /// Vertical axis label, with its unit.
     pub y_label: String,
+    /// The lines, each with its own colour and legend entry.
     pub series: Vec<Series>,
     /// Logarithmic horizontal axis (e.g. wall time).
     pub log_x: bool,
@@ -156,21 +160,27 @@ where
 /// One histogram bar: the weight `value` over `[lo, hi)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bin {
+    /// Lower edge of the bar, in the horizontal axis's unit.
     pub lo: f64,
+    /// Upper edge of the bar (excluded), in the horizontal axis's unit.
     pub hi: f64,
+    /// Height of the bar: the summed weight, in the vertical axis's unit.
     pub value: f64,
 }
 
 /// A vertical line across a histogram at `x`, named in the legend.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Marker {
+    /// Position on the horizontal axis, in its unit.
     pub x: f64,
+    /// Legend entry of the line.
     pub label: String,
 }
 
 /// Bars over a value axis, e.g. debris mass over axial velocity.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Histogram {
+    /// Title above the chart.
     pub title: String,
     /// Horizontal axis label, with its unit.
     pub x_label: String,
@@ -178,6 +188,7 @@ pub struct Histogram {
     pub y_label: String,
     /// Bars; a bar with a non-finite edge or value is left out.
     pub bins: Vec<Bin>,
+    /// Optional vertical line (e.g. 90 % of the impact speed); none by default.
     pub marker: Option<Marker>,
     /// Image size; 1200 × 800 px by default.
     pub size: Size,

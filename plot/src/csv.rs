@@ -8,6 +8,7 @@ use crate::PlotError;
 /// A CSV file read column by column.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table {
+    /// The file read.
     pub path: PathBuf,
     /// Column names from the header row, trimmed.
     pub columns: Vec<String>,

@@ -17,11 +17,14 @@ pub enum Colouring {
     /// By category: `category[i]` indexes `names` (a missing name shows as
     /// "part N"); one distinct colour and legend entry per category present.
     Category {
+        /// Category index of each point, into `names`.
         category: Vec<usize>,
+        /// Legend name of each category.
         names: Vec<String>,
     },
     /// By a scalar per point on a colour map, with a colour bar titled `label`.
     Scalar {
+        /// The scalar of each point, in the colour bar's unit.
         values: Vec<f64>,
         /// Colour-bar title, with its unit.
         label: String,
@@ -34,6 +37,7 @@ pub enum Colouring {
 /// A point cloud in a plane, e.g. particles projected onto (z, x) in mm.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SideView {
+    /// Title above the map.
     pub title: String,
     /// Horizontal axis label, with its unit.
     pub x_label: String,
@@ -41,10 +45,12 @@ pub struct SideView {
     pub y_label: String,
     /// `[horizontal, vertical]` of every point, in the axis labels' unit.
     pub points: Vec<[f64; 2]>,
+    /// How the points are coloured.
     pub colouring: Colouring,
     /// Shown ranges (widened to equal aspect ratio); `None` = the points' own, so
     /// that frames of one series can share axes by passing the same ranges.
     pub x_range: Option<(f64, f64)>,
+    /// Shown vertical range, as `x_range`.
     pub y_range: Option<(f64, f64)>,
     /// Image size; 1200 × 800 px by default.
     pub size: Size,
@@ -71,11 +77,13 @@ impl Shapes {
 /// A scalar field over 2D shapes with a colour bar, e.g. von Mises stress over a plate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fringe {
+    /// Title above the map.
     pub title: String,
     /// Horizontal axis label, with its unit.
     pub x_label: String,
     /// Vertical axis label, with its unit.
     pub y_label: String,
+    /// The polygons or points coloured, one per value.
     pub shapes: Shapes,
     /// One value per shape.
     pub values: Vec<f64>,

@@ -39,19 +39,36 @@ pub enum PlotError {
     /// Reading or writing a file failed.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file concerned.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
     /// An input file is not in the expected layout.
     #[error("{}: {message}", path.display())]
-    Parse { path: PathBuf, message: String },
+    Parse {
+        /// The input file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
     /// The plot's data do not fit together (lengths differ, a size out of range).
     #[error("{}: {message}", path.display())]
-    Invalid { path: PathBuf, message: String },
+    Invalid {
+        /// The plot file that was to be written, or the run folder given.
+        path: PathBuf,
+        /// What does not fit.
+        message: String,
+    },
     /// Drawing or encoding the image failed.
     #[error("{}: cannot draw the plot: {message}", path.display())]
-    Draw { path: PathBuf, message: String },
+    Draw {
+        /// The plot file that was to be written.
+        path: PathBuf,
+        /// The drawing backend's error.
+        message: String,
+    },
 }
 
 impl PlotError {

@@ -16,8 +16,11 @@ use fe::fe_plots;
 /// A coordinate axis.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Axis {
+    /// The x axis.
     X,
+    /// The y axis.
     Y,
+    /// The z axis (the default).
     #[default]
     Z,
 }

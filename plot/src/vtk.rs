@@ -14,8 +14,11 @@ use crate::PlotError;
 /// One data array: `components` values per point or cell, interleaved.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DataArray {
+    /// The array's `Name` attribute.
     pub name: String,
+    /// Values per tuple (`NumberOfComponents`, 1 when absent).
     pub components: usize,
+    /// The values, tuple by tuple, components interleaved.
     pub values: Vec<f64>,
 }
 
@@ -39,6 +42,7 @@ impl DataArray {
 /// One frame of a series.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
+    /// The frame's file.
     pub path: PathBuf,
     /// `FieldData` `TimeValue` (s), when the file has one.
     pub time: Option<f64>,

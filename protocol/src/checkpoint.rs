@@ -54,29 +54,60 @@ pub struct Header {
 /// Why a checkpoint could not be written or read; always names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
+    /// Reading, writing, syncing or renaming the file failed.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file concerned.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
+    /// The file does not start with [`MAGIC`].
     #[error("{}: not a checkpoint file (wrong magic bytes)", path.display())]
-    Magic { path: PathBuf },
+    Magic {
+        /// The file concerned.
+        path: PathBuf,
+    },
+    /// The file is of another [`FORMAT_VERSION`].
     #[error(
         "{}: checkpoint format version {found}, this build reads version {FORMAT_VERSION}",
         path.display()
     )]
-    Version { path: PathBuf, found: u32 },
+    Version {
+        /// The file concerned.
+        path: PathBuf,
+        /// Format version the file declares.
+        found: u32,
+    },
+    /// The file ends before the lengths in it say it should.
     #[error("{}: truncated checkpoint ({found} bytes, {expected} expected)", path.display())]
     Truncated {
+        /// The file concerned.
         path: PathBuf,
+        /// Length of the file (bytes).
         found: u64,
+        /// Length needed to read the next part (bytes).
         expected: u64,
     },
+    /// The header or the body cannot be encoded or decoded.
     #[error("{}: corrupt checkpoint: {message}", path.display())]
-    Corrupt { path: PathBuf, message: String },
+    Corrupt {
+        /// The file concerned.
+        path: PathBuf,
+        /// What failed: postcard's error, prefixed by the part.
+        message: String,
+    },
+    /// The file is sound but does not fit this run: another solver, case, resolution
+    /// or case fingerprint ([`check`]), nothing left to run ([`check_end`]), or an output
+    /// file shorter than the checkpoint recorded ([`resume_file`]).
     #[error("{}: {message}", path.display())]
-    Mismatch { path: PathBuf, message: String },
+    Mismatch {
+        /// The file concerned.
+        path: PathBuf,
+        /// What does not fit.
+        message: String,
+    },
 }
 
 impl CheckpointError {

@@ -58,18 +58,38 @@ pub const TEXT_LEN: usize = 512;
 #[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MessageKind {
+    /// Master → participant, before step 0: describe your interface.
     Initialise = 1,
+    /// Participant → master, answer to `Initialise`: its [`InterfaceDescription`], its
+    /// [`Role`] in `role` and its name in the text.
     Interface = 2,
+    /// Master → participant: the coupled records (particles: the slave ids; structure: the
+    /// nodes with the slave mass they carry).
     Couple = 3,
+    /// Participant → master, answer to `Couple`.
     Coupled = 4,
+    /// Master → participant, start of step n: compute your forces at tⁿ.
     Prepare = 5,
+    /// Participant → master, answer to `Prepare`: the stable time step proposed (s) in `dt`
+    /// and the interface records at tⁿ (see [`Report`]).
     Report = 6,
+    /// Master → participant: advance by the agreed `dt` (s) with the records to apply.
     Advance = 7,
+    /// Participant → master, answer to `Advance`: the records at the new time level and the
+    /// energy [`Summary`] (see [`Advanced`]).
     Advanced = 8,
+    /// Master → participant, between steps: write your complete state into the folder the
+    /// text names.
     Checkpoint = 9,
+    /// Master → participant, in a restarted run after `Couple`: read your state back from the
+    /// folder the text names.
     Restore = 10,
+    /// Master → participant, at the end: write your outputs and stop.
     Finalise = 11,
+    /// Participant → master, answer to `Checkpoint`, `Restore` and `Finalise`.
     Done = 12,
+    /// Participant → master, in answer to anything: the request failed; `status` is nonzero
+    /// and the text says why.
     Failed = 13,
 }
 
@@ -97,6 +117,7 @@ pub enum Role {
 }
 
 impl Role {
+    /// The role with wire code `code`, if any.
     pub fn from_code(code: u32) -> Option<Self> {
         match code {
             1 => Some(Role::Particles),
@@ -113,12 +134,15 @@ impl Role {
     Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
 )]
 pub struct Summary {
+    /// Kinetic energy (J).
     pub kinetic: f64,
+    /// Internal energy (J).
     pub internal: f64,
     /// Hourglass energy (FE); zero for particles.
     pub hourglass: f64,
     /// Energy that left the model (deactivated particles, eroded elements).
     pub removed: f64,
+    /// Linear momentum (kg m/s), global frame.
     pub momentum: [f64; 3],
     /// Mass the participant accounts for (kg): its material, whether still active or
     /// removed, plus the mass it carries for the other side (a structure's added slave
@@ -132,6 +156,7 @@ pub struct Summary {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 pub struct Header {
+    /// [`PROTOCOL_VERSION`] of the sender.
     pub protocol_version: u32,
     /// [`MessageKind`] code.
     pub kind: u32,
@@ -165,6 +190,8 @@ pub struct Header {
     /// Answers: wall time the participant spent computing the answer (s), so the master
     /// can tell its own coupling cost from the partners' work.
     pub compute_s: f64,
+    /// `Advanced`: the participant's energies, momentum and mass after the step; zero
+    /// otherwise.
     pub summary: Summary,
     /// UTF-8 text, zero padded: the participant's name in `Interface`, the reason in
     /// `Failed`, the folder in `Checkpoint` and `Restore`.
@@ -241,10 +268,19 @@ impl Header {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 pub struct Record {
+    /// Particle id, node id or (face and latent-face records) a face corner's node id, a
+    /// face count or a face index; see the table above.
     pub id: u64,
+    /// Mass (kg): a particle's or node's own, a node's added slave mass, or a flag (`Advance`
+    /// to the particles: > 0 releases a slave); see the table above.
     pub mass: f64,
+    /// Position (m), global frame.
     pub position: [f64; 3],
+    /// Velocity (m/s), global frame, at the half step (v^{n−½} in `Report`, v^{n+½} in
+    /// `Advanced`).
     pub velocity: [f64; 3],
+    /// Force (N), global frame: a particle's own SPH force in `Report`, the external force to
+    /// apply in `Advance`.
     pub force: [f64; 3],
 }
 
@@ -265,10 +301,16 @@ impl Record {
 /// Why a text does not fit a header.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum TextError {
+    /// The text is longer than [`TEXT_LEN`] bytes.
     #[error("{len} bytes, a message holds at most {TEXT_LEN}")]
-    TooLong { len: usize },
+    TooLong {
+        /// Length of the text (bytes).
+        len: usize,
+    },
+    /// The text holds a zero byte, which would end it early.
     #[error("it holds a zero byte")]
     Zero,
+    /// The text is not valid UTF-8 (a path that is not).
     #[error("it is not UTF-8")]
     NotUtf8,
 }
@@ -276,7 +318,9 @@ pub enum TextError {
 /// A header and its records.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Message {
+    /// Header: kind, step, time, step size, counts and text.
     pub header: Header,
+    /// Records that follow the header (`header.count` of them).
     pub records: Vec<Record>,
 }
 
@@ -321,7 +365,9 @@ impl Message {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("checkpoint folder {}: {reason}", dir.display())]
 pub struct FolderError {
+    /// The folder, as given.
     pub dir: PathBuf,
+    /// Why its path does not fit a header's text.
     pub reason: TextError,
 }
 
@@ -399,6 +445,7 @@ impl InterfaceDescription {
 pub struct Report {
     /// Largest stable time step (s) the participant accepts for this step.
     pub dt: f64,
+    /// The interface records at tⁿ (see the `Report` row of [`Record`]).
     pub records: Vec<Record>,
     /// Structure only: the faces (indices into its [`InterfaceDescription::faces`])
     /// whose state is not their start state: faces of the surface whose elements have
@@ -439,6 +486,7 @@ pub fn split_face_states(message: &Message) -> Option<(&[Record], Vec<u64>)> {
 /// What a participant answers after advancing.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Advanced {
+    /// The records at the new time level (see the `Advanced` row of [`Record`]).
     pub records: Vec<Record>,
     /// Energies and momentum after the step.
     pub summary: Summary,
@@ -557,6 +605,7 @@ pub fn split_particles(message: &Message) -> Option<(&[Record], Vec<NewParticle>
 pub struct ParticipantError(pub String);
 
 impl ParticipantError {
+    /// A failure with `message`.
     pub fn new(message: impl Into<String>) -> Self {
         Self(message.into())
     }
@@ -573,6 +622,7 @@ impl ParticipantError {
 pub trait Participant {
     /// Short name used in messages (`sph-solver`, `fem-solver`, `mock-wall`).
     fn name(&self) -> &str;
+    /// [`Role::Particles`] or [`Role::Structure`], sent with the `Interface` answer.
     fn role(&self) -> Role;
     /// The interface records (and faces) of this participant.
     fn initialise(&mut self) -> Result<InterfaceDescription, ParticipantError>;
@@ -618,12 +668,31 @@ pub trait Participant {
 /// Why a message did not arrive or could not be sent.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum TransportError {
+    /// No message arrived within the deadline.
     #[error("{partner} sent nothing within {waited:?}")]
-    Timeout { partner: String, waited: Duration },
+    Timeout {
+        /// Name of the other end.
+        partner: String,
+        /// How long the receiver waited.
+        waited: Duration,
+    },
+    /// The other end has ended: its thread or process is gone, or its link closed.
     #[error("{partner} is gone ({reason})")]
-    PartnerGone { partner: String, reason: String },
+    PartnerGone {
+        /// Name of the other end.
+        partner: String,
+        /// What the transport saw.
+        reason: String,
+    },
+    /// The transport itself failed (e.g. shared memory could not be written).
     #[error("transport to {partner}: {reason}")]
-    Failed { partner: String, reason: String },
+    Failed {
+        /// Name of the other end; `iceoryx2` for a failure of the run's own
+        /// shared-memory setup.
+        partner: String,
+        /// The transport's error.
+        reason: String,
+    },
 }
 
 /// One end of a bidirectional message link (master side or participant side).

@@ -10,12 +10,25 @@ use crate::{
 /// Why a participant's loop ended early.
 #[derive(Debug, thiserror::Error)]
 pub enum ServeError {
+    /// The channel failed: a timeout, the master gone, or a transport error.
     #[error(transparent)]
     Transport(#[from] TransportError),
+    /// The master speaks another [`PROTOCOL_VERSION`].
     #[error("the coupler speaks protocol version {theirs}, this participant {PROTOCOL_VERSION}")]
-    Version { theirs: u32 },
+    Version {
+        /// The master's protocol version.
+        theirs: u32,
+    },
+    /// A message a participant does not answer (a participant-to-master kind, or an
+    /// unknown code).
     #[error("unexpected {kind} message at step {step}")]
-    Unexpected { kind: String, step: u64 },
+    Unexpected {
+        /// The message kind, as [`kind_name`] prints it.
+        kind: String,
+        /// Step of the message.
+        step: u64,
+    },
+    /// The participant failed; the reason it gave, also sent to the master as `Failed`.
     #[error("{0}")]
     Participant(String),
 }

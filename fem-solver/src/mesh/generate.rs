@@ -12,7 +12,9 @@ use super::Mesh;
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("key `{key}`: {message}")]
 pub struct GenerateError {
+    /// Key of the offending input, relative to the `mesh` table (`elements_axial`).
     pub key: &'static str,
+    /// What is wrong with it.
     pub message: String,
 }
 

@@ -17,9 +17,11 @@ pub type DofMask = u8;
 pub struct Mesh {
     /// Node coordinates (m).
     pub positions: Vec<[f64; 3]>,
+    /// User id of each node (1-based; from the file, or index + 1).
     pub node_ids: Vec<u64>,
     /// Connectivity in the order of [`hex8::NATURAL`].
     pub elements: Vec<[u32; 8]>,
+    /// User id of each element (1-based; from the file, or index + 1).
     pub element_ids: Vec<u64>,
     /// Part index of each element (into the caller's part list).
     pub element_part: Vec<u32>,

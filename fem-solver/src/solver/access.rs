@@ -34,6 +34,8 @@ impl FemSolver {
         &self.mesh
     }
 
+    /// The FE parts, in `[[fem.parts]]` order: the index is the value of
+    /// [`element_parts`](Self::element_parts).
     pub fn parts(&self) -> &[SolverPart] {
         &self.parts
     }
@@ -123,10 +125,12 @@ impl FemSolver {
         std::mem::take(&mut self.emitted)
     }
 
+    /// Number of elements, eroded ones included.
     pub fn element_count(&self) -> usize {
         self.el.conn.len()
     }
 
+    /// Connectivity of each element: its 8 node indices in the order of [`crate::hex8::NATURAL`].
     pub fn element_nodes(&self) -> &[[u32; 8]] {
         &self.el.conn
     }
@@ -141,6 +145,7 @@ impl FemSolver {
         &self.el.pressure
     }
 
+    /// Whether each element has eroded (converted ones included).
     pub fn element_eroded(&self) -> &[bool] {
         &self.el.eroded
     }
