@@ -50,8 +50,14 @@
 //! (Monaghan 1992); artificial stress Rᵢ = −ε σ⁺ᵢ/ρᵢ² from the tensile principal stresses
 //! with fᵢⱼ = W(r)/W(Δp), Δp = h̄/h_factor (Monaghan 2000; Gray, Monaghan & Swift 2001).
 //!
-//! Each particle gathers its own sums (no scatter), so results do not depend on how the
-//! particles are split between threads.
+//! Every term above is the same for both particles of a pair up to the signs of vᵢⱼ and
+//! ∇ᵢW (∇ⱼW(xⱼ − xᵢ) = −∇ᵢW(xᵢ − xⱼ) exactly in floating point, as are xⱼᵢ = −xᵢⱼ and
+//! vⱼᵢ = −vᵢⱼ, and h̄, c̄, ρ̄, fᵢⱼ, Rᵢ + Rⱼ are symmetric sums): a mutual pair of the
+//! [`NeighbourList`] is evaluated once and adds its share to both particles, each with
+//! the other's mass, volume and σ/ρ². Each block of particles is one task, the only
+//! writer of its particles' sums, and adds a particle's shares in a fixed order (those
+//! of the rows before it in the block, then its own row's), so results do not depend on
+//! how the blocks are split between threads.
 
 use hvi_materials::Sym3;
 use rayon::prelude::*;
@@ -204,23 +210,56 @@ fn sym_times(s: &Sym3, g: &[f64; 3]) -> [f64; 3] {
     ]
 }
 
-fn for_each_particle<T: Send + Default>(
+/// Runs `pass` on every block of the list (module docs, [`NeighbourList`]) with that
+/// block's slice of `out`, zeroed; one task per block.
+fn for_each_block<T: Send + Default>(
     out: &mut [T],
-    entries: &Entries,
+    list: &NeighbourList,
     constants: &PairConstants,
-    f: impl Fn(usize, bool) -> T + Sync,
+    pass: impl Fn(usize, &mut [T], bool) + Sync,
 ) {
     let integral = constants.artificial_stress_exponent.fract() == 0.0;
-    out.par_iter_mut()
-        .with_min_len(256)
-        .enumerate()
-        .for_each(|(i, o)| {
-            *o = if entries.included[i] {
-                f(i, integral)
-            } else {
-                T::default()
-            };
-        });
+    let block = list.block();
+    out.par_chunks_mut(block).enumerate().for_each(|(b, sums)| {
+        sums.iter_mut().for_each(|o| *o = T::default());
+        pass(b * block, sums, integral);
+    });
+}
+
+/// The pair volume Vⱼ of the velocity gradient: mⱼ/ρⱼ, or mⱼ/max(ρᵢ, ρⱼ).
+#[inline(always)]
+fn pair_volume(k: &PairConstants, di: &NeighbourData, dj: &NeighbourData) -> f64 {
+    if k.volume_at_denser_density {
+        dj.mass / dj.density.max(di.density)
+    } else {
+        dj.mass / dj.density
+    }
+}
+
+impl DeformationRates {
+    /// Adds one pair's share: `product` = vᵢⱼ ⊗ ∇ᵢW, which both particles of a pair share
+    /// (both factors change sign), `volume` and `mass` the partner's, `dissipation` the
+    /// pair's viscous plus half artificial-stress power.
+    #[inline(always)]
+    fn add_pair(&mut self, product: &[[f64; 3]; 3], volume: f64, mass: f64, dissipation: f64) {
+        self.dissipation_rate -= 0.5 * mass * dissipation;
+        for a in 0..3 {
+            for b in 0..3 {
+                self.velocity_gradient[a][b] -= volume * product[a][b];
+                self.mass_weighted_gradient[a][b] -= mass * product[a][b];
+            }
+        }
+    }
+
+    fn add(&mut self, other: &Self) {
+        self.dissipation_rate += other.dissipation_rate;
+        for a in 0..3 {
+            for b in 0..3 {
+                self.velocity_gradient[a][b] += other.velocity_gradient[a][b];
+                self.mass_weighted_gradient[a][b] += other.mass_weighted_gradient[a][b];
+            }
+        }
+    }
 }
 
 /// Continuity, velocity gradient and energy rates of every included real entry.
@@ -231,47 +270,54 @@ pub fn deformation_rates<K: Kernel>(
     constants: &PairConstants,
     out: &mut [DeformationRates],
 ) {
-    for_each_particle(out, entries, constants, |i, integral| {
+    for_each_block(out, list, constants, |first, sums, integral| {
         if integral {
-            particle_deformation::<K, true>(i, grid, list, entries, constants)
+            block_deformation::<K, true>(first, sums, grid, list, entries, constants)
         } else {
-            particle_deformation::<K, false>(i, grid, list, entries, constants)
+            block_deformation::<K, false>(first, sums, grid, list, entries, constants)
         }
     });
 }
 
+/// The deformation pass over the block of particles `first..first + sums.len()`.
 #[inline(always)]
-fn particle_deformation<K: Kernel, const INTEGRAL: bool>(
-    i: usize,
+fn block_deformation<K: Kernel, const INTEGRAL: bool>(
+    first: usize,
+    sums: &mut [DeformationRates],
     grid: &NeighbourGrid,
     list: &NeighbourList,
     entries: &Entries,
     k: &PairConstants,
-) -> DeformationRates {
-    let (pi, di) = (&entries.position[i], &entries.data[i]);
-    let mut out = DeformationRates::default();
-    for &s in list.of(i) {
-        let dj = &grid.sorted_data[s as usize];
-        let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
-        let (g, v) = (p.gradient, p.relative_velocity);
-        let m = dj.mass;
-        let viscous_power = -p.viscous_pressure * (v[0] * g[0] + v[1] * g[1] + v[2] * g[2]);
-        out.dissipation_rate -= 0.5 * m * (viscous_power + 0.5 * p.artificial_stress_power());
-        let w = if k.volume_at_denser_density {
-            m / dj.density.max(di.density)
-        } else {
-            m / dj.density
+) {
+    for i in first..first + sums.len() {
+        let (pi, di) = (&entries.position[i], &entries.data[i]);
+        let (mutual, one_sided) = list.row(i);
+        let mut own = DeformationRates::default();
+        let mut visit = |s: u32| {
+            let dj = &grid.sorted_data[s as usize];
+            let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
+            let (g, v) = (p.gradient, p.relative_velocity);
+            let viscous_power = -p.viscous_pressure * (v[0] * g[0] + v[1] * g[1] + v[2] * g[2]);
+            let dissipation = viscous_power + 0.5 * p.artificial_stress_power();
+            let product: [[f64; 3]; 3] =
+                std::array::from_fn(|a| std::array::from_fn(|b| v[a] * g[b]));
+            own.add_pair(&product, pair_volume(k, di, dj), dj.mass, dissipation);
+            (dj, product, dissipation)
         };
-        for a in 0..3 {
-            for b in 0..3 {
-                out.velocity_gradient[a][b] -= w * v[a] * g[b];
-                out.mass_weighted_gradient[a][b] -= m * v[a] * g[b];
-            }
+        for &s in mutual {
+            let (dj, product, dissipation) = visit(s);
+            let j = grid.sorted_entry[s as usize] as usize;
+            sums[j - first].add_pair(&product, pair_volume(k, dj, di), di.mass, dissipation);
         }
+        for &s in one_sided {
+            visit(s);
+        }
+        sums[i - first].add(&own);
     }
-    let g = &out.mass_weighted_gradient;
-    out.density_rate = -(g[0][0] + g[1][1] + g[2][2]);
-    out
+    for o in sums.iter_mut() {
+        let g = &o.mass_weighted_gradient;
+        o.density_rate = -(g[0][0] + g[1][1] + g[2][2]);
+    }
 }
 
 /// The work power Pᵢ (W/kg, module docs) of every included real entry; `mean_velocity` holds
@@ -284,43 +330,64 @@ pub fn work_power<K: Kernel>(
     mean_velocity: &[[f64; 3]],
     out: &mut [f64],
 ) {
-    for_each_particle(out, entries, constants, |i, integral| {
+    for_each_block(out, list, constants, |first, sums, integral| {
         if integral {
-            particle_work_power::<K, true>(i, grid, list, entries, constants, mean_velocity)
+            block_work_power::<K, true>(first, sums, grid, list, entries, constants, mean_velocity)
         } else {
-            particle_work_power::<K, false>(i, grid, list, entries, constants, mean_velocity)
+            block_work_power::<K, false>(first, sums, grid, list, entries, constants, mean_velocity)
         }
     });
 }
 
+/// mⱼ v̄ᵢⱼ·((σ/ρ²) + ½Eᵢⱼ)·∇ᵢW for the σ/ρ² of one side of the pair (`stress_term`), `half_e`
+/// = ½Eᵢⱼ; with both particles' signs of v̄ᵢⱼ and ∇ᵢW the same for either side.
 #[inline(always)]
-fn particle_work_power<K: Kernel, const INTEGRAL: bool>(
-    i: usize,
+fn work_share(stress_term: &Sym3, half_e: &Sym3, gradient: &[f64; 3], v: &[f64; 3]) -> f64 {
+    let a: Sym3 = std::array::from_fn(|c| stress_term[c] + half_e[c]);
+    let ag = sym_times(&a, gradient);
+    v[0] * ag[0] + v[1] * ag[1] + v[2] * ag[2]
+}
+
+/// The work pass over the block of particles `first..first + sums.len()`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn block_work_power<K: Kernel, const INTEGRAL: bool>(
+    first: usize,
+    sums: &mut [f64],
     grid: &NeighbourGrid,
     list: &NeighbourList,
     entries: &Entries,
     k: &PairConstants,
     mean_velocity: &[[f64; 3]],
-) -> f64 {
-    let (pi, di) = (&entries.position[i], &entries.data[i]);
-    let vi = mean_velocity[i];
-    let mut power = 0.0;
-    for &s in list.of(i) {
-        let dj = &grid.sorted_data[s as usize];
-        let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
-        let vj = mean_velocity[grid.sorted_entry[s as usize] as usize];
-        let v = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
-        let mut a = p.artificial_stress;
-        for c in 0..3 {
-            a[c] -= p.viscous_pressure;
+) {
+    for i in first..first + sums.len() {
+        let (pi, di) = (&entries.position[i], &entries.data[i]);
+        let vi = mean_velocity[i];
+        let (mutual, one_sided) = list.row(i);
+        let mut own = 0.0;
+        let mut visit = |s: u32| {
+            let dj = &grid.sorted_data[s as usize];
+            let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
+            let vj = mean_velocity[grid.sorted_entry[s as usize] as usize];
+            let v = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
+            let mut half_e = p.artificial_stress;
+            for c in 0..3 {
+                half_e[c] -= p.viscous_pressure;
+            }
+            let half_e = half_e.map(|e| 0.5 * e);
+            own -= dj.mass * work_share(&di.stress_term, &half_e, &p.gradient, &v);
+            (dj, half_e, p.gradient, v)
+        };
+        for &s in mutual {
+            let (dj, half_e, gradient, v) = visit(s);
+            let j = grid.sorted_entry[s as usize] as usize;
+            sums[j - first] -= di.mass * work_share(&dj.stress_term, &half_e, &gradient, &v);
         }
-        for c in 0..6 {
-            a[c] = di.stress_term[c] + 0.5 * a[c];
+        for &s in one_sided {
+            visit(s);
         }
-        let ag = sym_times(&a, &p.gradient);
-        power -= dj.mass * (v[0] * ag[0] + v[1] * ag[1] + v[2] * ag[2]);
+        sums[i - first] += own;
     }
-    power
 }
 
 /// Accelerations of every included real entry.
@@ -331,43 +398,312 @@ pub fn accelerations<K: Kernel>(
     constants: &PairConstants,
     out: &mut [ForceRates],
 ) {
-    for_each_particle(out, entries, constants, |i, integral| {
+    for_each_block(out, list, constants, |first, sums, integral| {
         if integral {
-            particle_acceleration::<K, true>(i, grid, list, entries, constants)
+            block_acceleration::<K, true>(first, sums, grid, list, entries, constants)
         } else {
-            particle_acceleration::<K, false>(i, grid, list, entries, constants)
+            block_acceleration::<K, false>(first, sums, grid, list, entries, constants)
         }
     });
 }
 
+impl ForceRates {
+    /// Adds one pair's share with the partner's `mass`: `force` = Aᵢⱼ·∇ᵢW seen from this
+    /// side, `heating` its artificial-stress power, `mu` the pair's μᵢⱼ.
+    #[inline(always)]
+    fn add_pair(&mut self, force: &[f64; 3], mass: f64, heating: f64, mu: f64) {
+        self.artificial_stress_heating -= 0.25 * mass * heating;
+        for c in 0..3 {
+            self.acceleration[c] += mass * force[c];
+        }
+        self.mu_max = self.mu_max.max(-mu);
+        self.neighbours += 1;
+    }
+
+    fn add(&mut self, other: &Self) {
+        self.artificial_stress_heating += other.artificial_stress_heating;
+        for c in 0..3 {
+            self.acceleration[c] += other.acceleration[c];
+        }
+        self.mu_max = self.mu_max.max(other.mu_max);
+        self.neighbours += other.neighbours;
+    }
+}
+
+/// The force pass over the block of particles `first..first + sums.len()`.
 #[inline(always)]
-fn particle_acceleration<K: Kernel, const INTEGRAL: bool>(
-    i: usize,
+fn block_acceleration<K: Kernel, const INTEGRAL: bool>(
+    first: usize,
+    sums: &mut [ForceRates],
     grid: &NeighbourGrid,
     list: &NeighbourList,
     entries: &Entries,
     k: &PairConstants,
-) -> ForceRates {
-    let (pi, di) = (&entries.position[i], &entries.data[i]);
-    let mut out = ForceRates::default();
-    let neighbours = list.of(i);
-    out.neighbours = neighbours.len() as u32;
-    for &s in neighbours {
-        let dj = &grid.sorted_data[s as usize];
-        let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
-        out.artificial_stress_heating -= 0.25 * dj.mass * p.artificial_stress_power();
-        let mut a = p.artificial_stress;
-        for c in 0..3 {
-            a[c] -= p.viscous_pressure;
+) {
+    for i in first..first + sums.len() {
+        let (pi, di) = (&entries.position[i], &entries.data[i]);
+        let (mutual, one_sided) = list.row(i);
+        let mut own = ForceRates::default();
+        let mut visit = |s: u32| {
+            let dj = &grid.sorted_data[s as usize];
+            let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
+            let heating = p.artificial_stress_power();
+            let mut a = p.artificial_stress;
+            for c in 0..3 {
+                a[c] -= p.viscous_pressure;
+            }
+            for c in 0..6 {
+                a[c] += di.stress_term[c] + dj.stress_term[c];
+            }
+            let ag = sym_times(&a, &p.gradient);
+            own.add_pair(&ag, dj.mass, heating, p.mu);
+            (ag, heating, p.mu)
+        };
+        for &s in mutual {
+            let (ag, heating, mu) = visit(s);
+            let j = grid.sorted_entry[s as usize] as usize;
+            sums[j - first].add_pair(&ag.map(|f| -f), di.mass, heating, mu);
         }
-        for c in 0..6 {
-            a[c] += di.stress_term[c] + dj.stress_term[c];
+        for &s in one_sided {
+            visit(s);
         }
-        let ag = sym_times(&a, &p.gradient);
-        for c in 0..3 {
-            out.acceleration[c] += dj.mass * ag[c];
-        }
-        out.mu_max = out.mu_max.max(-p.mu);
+        sums[i - first].add(&own);
     }
-    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::CubicSpline;
+    use crate::neighbours::add_symmetry_ghosts;
+    use hvi_case::{Axis, Side, SymmetryPlane};
+
+    /// A jittered 9³ lattice above the symmetry plane x = 0 (with its ghosts), smoothing
+    /// lengths, masses, densities, velocities and stresses varying between particles,
+    /// every third one in tension.
+    fn scene() -> (Entries, f64) {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut random = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let dx = 0.1;
+        let mut e = Entries::default();
+        for i in 0..9 {
+            for j in 0..9 {
+                for k in 0..9 {
+                    let x = [i, j, k].map(|c| (c as f64 + 0.5 + 0.3 * random()) * dx);
+                    e.position
+                        .push([x[0], x[1], x[2], 1.2 * dx * (1.0 + 0.3 * random())]);
+                    let tension = e.data.len() % 3 == 0;
+                    e.data.push(NeighbourData {
+                        velocity: [0; 3].map(|_| 100.0 * random()),
+                        mass: 1e-3 * (1.0 + 0.2 * random()),
+                        density: 2700.0 * (1.0 + 0.2 * random()),
+                        sound_speed: 5000.0 * (1.0 + 0.2 * random()),
+                        stress_term: [0; 6].map(|_| 10.0 * random()),
+                        artificial_stress: [0; 6].map(|_| if tension { random() } else { 0.0 }),
+                        part: 0,
+                        tension,
+                    });
+                    e.included.push(true);
+                }
+            }
+        }
+        e.included[17] = false;
+        e.n_real = e.position.len();
+        let h_max = e.position.iter().map(|p| p[3]).fold(0.0, f64::max);
+        let plane = SymmetryPlane {
+            axis: Axis::X,
+            position: 0.0,
+            keep: Side::Above,
+        };
+        add_symmetry_ghosts(&mut e, &[plane], 2.0 * h_max);
+        (e, h_max)
+    }
+
+    fn constants(shift: f64, denser: bool) -> PairConstants {
+        PairConstants {
+            viscosity_alpha: 1.0,
+            viscosity_beta: 2.0,
+            artificial_stress_exponent: 4.0,
+            artificial_stress_on: true,
+            reference_shape: CubicSpline::shape(1.0 / 1.2),
+            gradient_scale: 1.0,
+            relative_position_shift: shift,
+            volume_at_denser_density: denser,
+        }
+    }
+
+    struct Passes {
+        deformation: Vec<DeformationRates>,
+        forces: Vec<ForceRates>,
+        work: Vec<f64>,
+    }
+
+    fn mean_velocity(entries: &Entries) -> Vec<[f64; 3]> {
+        entries
+            .data
+            .iter()
+            .map(|d| d.velocity.map(|v| 0.9 * v))
+            .collect()
+    }
+
+    fn run_passes(entries: &Entries, h_max: f64, block: usize, threads: usize) -> Passes {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        pool.install(|| {
+            let mut grid = NeighbourGrid::default();
+            grid.build(entries, h_max);
+            let mut list = NeighbourList::with_block(block);
+            list.build(&grid, entries, CubicSpline::SUPPORT, h_max, None);
+            let n = entries.n_real;
+            let mut out = Passes {
+                deformation: vec![DeformationRates::default(); n],
+                forces: vec![ForceRates::default(); n],
+                work: vec![0.0; n],
+            };
+            let (mid_step, now) = (constants(-2e-6, true), constants(0.0, false));
+            deformation_rates::<CubicSpline>(
+                &grid,
+                &list,
+                entries,
+                &mid_step,
+                &mut out.deformation,
+            );
+            accelerations::<CubicSpline>(&grid, &list, entries, &now, &mut out.forces);
+            let v = mean_velocity(entries);
+            work_power::<CubicSpline>(&grid, &list, entries, &now, &v, &mut out.work);
+            out
+        })
+    }
+
+    /// Every particle's sums gathered over all its neighbours, each pair evaluated from
+    /// the particle's own side (the full-list form the blocks replace).
+    fn gathered(entries: &Entries) -> Passes {
+        let (mid_step, now) = (constants(-2e-6, true), constants(0.0, false));
+        let mean = mean_velocity(entries);
+        let n = entries.n_real;
+        let mut out = Passes {
+            deformation: vec![DeformationRates::default(); n],
+            forces: vec![ForceRates::default(); n],
+            work: vec![0.0; n],
+        };
+        for i in (0..n).filter(|&i| entries.included[i]) {
+            let (pi, di) = (&entries.position[i], &entries.data[i]);
+            for j in (0..entries.position.len()).filter(|&j| j != i && entries.included[j]) {
+                let (pj, dj) = (&entries.position[j], &entries.data[j]);
+                let r2: f64 = (0..3).map(|c| (pi[c] - pj[c]).powi(2)).sum();
+                if r2 >= (pi[3] + pj[3]).powi(2) {
+                    continue;
+                }
+                let p = pair::<CubicSpline, false>(pi, di, pj, dj, &mid_step);
+                let (g, v) = (p.gradient, p.relative_velocity);
+                let d = &mut out.deformation[i];
+                let viscous = -p.viscous_pressure * (0..3).map(|c| v[c] * g[c]).sum::<f64>();
+                d.dissipation_rate -= 0.5 * dj.mass * (viscous + 0.5 * p.artificial_stress_power());
+                let w = dj.mass / dj.density.max(di.density);
+                for a in 0..3 {
+                    for b in 0..3 {
+                        d.velocity_gradient[a][b] -= w * v[a] * g[b];
+                        d.mass_weighted_gradient[a][b] -= dj.mass * v[a] * g[b];
+                    }
+                }
+                let p = pair::<CubicSpline, false>(pi, di, pj, dj, &now);
+                let f = &mut out.forces[i];
+                f.artificial_stress_heating -= 0.25 * dj.mass * p.artificial_stress_power();
+                let mut a = p.artificial_stress;
+                for c in 0..3 {
+                    a[c] -= p.viscous_pressure;
+                }
+                let total: Sym3 =
+                    std::array::from_fn(|c| a[c] + di.stress_term[c] + dj.stress_term[c]);
+                let ag = sym_times(&total, &p.gradient);
+                for c in 0..3 {
+                    f.acceleration[c] += dj.mass * ag[c];
+                }
+                f.mu_max = f.mu_max.max(-p.mu);
+                f.neighbours += 1;
+                let v: [f64; 3] = std::array::from_fn(|c| mean[i][c] - mean[j][c]);
+                let work: Sym3 = std::array::from_fn(|c| di.stress_term[c] + 0.5 * a[c]);
+                let ag = sym_times(&work, &p.gradient);
+                out.work[i] -= dj.mass * (0..3).map(|c| v[c] * ag[c]).sum::<f64>();
+            }
+            let g = &out.deformation[i].mass_weighted_gradient;
+            out.deformation[i].density_rate = -(g[0][0] + g[1][1] + g[2][2]);
+        }
+        out
+    }
+
+    fn flatten(p: &Passes) -> Vec<f64> {
+        let mut v = Vec::new();
+        for d in &p.deformation {
+            v.push(d.density_rate);
+            v.push(d.dissipation_rate);
+            v.extend(d.velocity_gradient.iter().flatten());
+            v.extend(d.mass_weighted_gradient.iter().flatten());
+        }
+        for f in &p.forces {
+            v.extend(f.acceleration);
+            v.push(f.artificial_stress_heating);
+            v.push(f.mu_max);
+            v.push(f.neighbours as f64);
+        }
+        v.extend(&p.work);
+        v
+    }
+
+    /// The blocked passes add the same terms as a gather over all neighbours, to
+    /// round-off, for any block size (one particle per block: all pairs one-sided).
+    #[test]
+    fn blocked_passes_match_the_full_gather() {
+        let (entries, h_max) = scene();
+        let reference = flatten(&gathered(&entries));
+        // Each value against the largest of its kind (the 20 values of a particle's
+        // deformation rates, the 6 of its force rates, the work power).
+        let n = entries.n_real;
+        let kind = |k: usize| {
+            if k < 20 * n {
+                k % 20
+            } else if k < 26 * n {
+                20 + (k - 20 * n) % 6
+            } else {
+                26
+            }
+        };
+        let mut largest = [0.0f64; 27];
+        for (k, x) in reference.iter().enumerate() {
+            largest[kind(k)] = largest[kind(k)].max(x.abs());
+        }
+        for block in [1, 64, 300, crate::neighbours::PAIR_BLOCK] {
+            let got = flatten(&run_passes(&entries, h_max, block, 2));
+            assert_eq!(got.len(), reference.len());
+            for (k, (a, b)) in got.iter().zip(&reference).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-12 * largest[kind(k)],
+                    "block {block}, value {k}: {a} vs {b}"
+                );
+            }
+        }
+    }
+
+    /// The same bits on 1, 2, 3 and 4 threads, with several blocks.
+    #[test]
+    fn blocked_passes_are_the_same_on_any_thread_count() {
+        let (entries, h_max) = scene();
+        let one = flatten(&run_passes(&entries, h_max, 64, 1));
+        for threads in [2, 3, 4] {
+            let other = flatten(&run_passes(&entries, h_max, 64, threads));
+            assert!(
+                one.iter()
+                    .zip(&other)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{threads} threads"
+            );
+        }
+    }
 }

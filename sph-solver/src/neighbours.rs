@@ -423,18 +423,60 @@ fn dilate_line(
 }
 
 /// Neighbours of every real entry within the kernel support `support_factor · (hᵢ + hⱼ)/2`,
-/// as slots into the grid's sorted arrays, in compressed rows (`offsets[i]..offsets[i + 1]`).
+/// as slots into the grid's sorted arrays, in compressed rows (`offsets[i]..offsets[i + 1]`),
+/// each pair of real particles of one [block](Self::block) listed once.
+///
+/// The pair passes take the particles in fixed blocks of consecutive indices, one task per
+/// block, each task the only writer of its block's sums. A pair of two particles of the
+/// same block that both have rows is *mutual*: it sits only in the row of the smaller
+/// index, and the pass adds what it gives to both particles, so it is evaluated once.
+/// Every other pair is *one-sided* and sits in the row of each particle it is listed for:
+/// a real partner in another block (whose task owns that partner's sums), a symmetry
+/// ghost (which has no sums), or a partner in a quiet cell (whose sums stay zero). Each
+/// row holds its mutual pairs first, then its one-sided ones.
+///
+/// The blocks do not depend on the thread count, and within a block the pass runs in row
+/// order, so every particle's sums are added in the same order on any number of threads.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
     pub offsets: Vec<u32>,
+    /// `offsets[i]..mutual_end[i]` are the mutual pairs of row i.
+    pub mutual_end: Vec<u32>,
     pub slots: Vec<u32>,
+    /// Particles per block; 0 for [`PAIR_BLOCK`].
+    block: usize,
 }
 
 /// Particles per chunk of the parallel list build; fixed so the list is the same for
 /// any thread count.
 const LIST_CHUNK: usize = 1024;
 
+/// Particles per block of the pair passes (see [`NeighbourList`]). A pair whose particles
+/// lie in two blocks is evaluated twice, so the block should span many more particles
+/// than the index distance between neighbours (about two x-slabs of cells, ~2000 in the
+/// impact benchmark) while leaving enough blocks for the threads.
+pub const PAIR_BLOCK: usize = 8192;
+
 impl NeighbourList {
+    /// A list whose pair passes take blocks of `block` particles (tests; the solver takes
+    /// [`PAIR_BLOCK`]).
+    pub fn with_block(block: usize) -> Self {
+        Self {
+            block: block.max(1),
+            ..Self::default()
+        }
+    }
+
+    /// Particles per block of the pair passes.
+    #[inline(always)]
+    pub fn block(&self) -> usize {
+        if self.block == 0 {
+            PAIR_BLOCK
+        } else {
+            self.block
+        }
+    }
+
     /// Scans, for every included real entry i, the cells within (hᵢ + h_max)·support/2,
     /// `h_max` the largest smoothing length of any entry.
     ///
@@ -449,16 +491,22 @@ impl NeighbourList {
         awake: Option<&[bool]>,
     ) {
         let n = entries.n_real;
+        let block = self.block();
         let half_sq = 0.25 * support_factor * support_factor;
-        let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(LIST_CHUNK))
+        let has_row = |e: usize| {
+            e < n && entries.included[e] && awake.is_none_or(|a| a[grid.entry_cell[e] as usize])
+        };
+        type Chunk = (Vec<(u32, u32)>, Vec<u32>);
+        let chunks: Vec<Chunk> = (0..n.div_ceil(LIST_CHUNK))
             .into_par_iter()
             .map(|c| {
                 let range = c * LIST_CHUNK..((c + 1) * LIST_CHUNK).min(n);
                 let mut counts = Vec::with_capacity(range.len());
-                let mut slots = Vec::with_capacity(range.len() * 64);
+                let mut slots = Vec::with_capacity(range.len() * 40);
+                let mut one_sided = Vec::with_capacity(64);
                 for i in range {
                     let before = slots.len();
-                    if entries.included[i] && awake.is_none_or(|a| a[grid.entry_cell[i] as usize]) {
+                    if has_row(i) {
                         let pi = entries.position[i];
                         for run in grid.ball(&pi, 0.5 * support_factor * (pi[3] + h_max)) {
                             for s in run {
@@ -466,14 +514,24 @@ impl NeighbourList {
                                 let d = [pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]];
                                 let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
                                 let hsum = pi[3] + pj[3];
-                                if r2 < half_sq * hsum * hsum && grid.sorted_entry[s] as usize != i
-                                {
-                                    slots.push(s as u32);
+                                if r2 >= half_sq * hsum * hsum {
+                                    continue;
+                                }
+                                let j = grid.sorted_entry[s] as usize;
+                                if j / block == i / block && has_row(j) {
+                                    // Mutual: listed in the row of the smaller index only.
+                                    if j > i {
+                                        slots.push(s as u32);
+                                    }
+                                } else {
+                                    one_sided.push(s as u32);
                                 }
                             }
                         }
                     }
-                    counts.push((slots.len() - before) as u32);
+                    let mutual = (slots.len() - before) as u32;
+                    slots.append(&mut one_sided);
+                    counts.push((mutual, (slots.len() - before) as u32));
                 }
                 (counts, slots)
             })
@@ -481,18 +539,32 @@ impl NeighbourList {
         self.offsets.clear();
         self.offsets.reserve(n + 1);
         self.offsets.push(0);
+        self.mutual_end.clear();
+        self.mutual_end.reserve(n);
         self.slots.clear();
         let mut total = 0u32;
         for (counts, slots) in &chunks {
-            for &k in counts {
-                total += k;
+            for &(mutual, all) in counts {
+                self.mutual_end.push(total + mutual);
+                total += all;
                 self.offsets.push(total);
             }
             self.slots.extend_from_slice(slots);
         }
     }
 
-    /// Sorted-array slots of the neighbours of real entry `i`.
+    /// Sorted-array slots of row `i`: its mutual pairs, then its one-sided ones.
+    #[inline(always)]
+    pub fn row(&self, i: usize) -> (&[u32], &[u32]) {
+        let (start, mid, end) = (
+            self.offsets[i] as usize,
+            self.mutual_end[i] as usize,
+            self.offsets[i + 1] as usize,
+        );
+        (&self.slots[start..mid], &self.slots[mid..end])
+    }
+
+    /// Sorted-array slots of the whole row of real entry `i` (mutual and one-sided).
     #[inline(always)]
     pub fn of(&self, i: usize) -> &[u32] {
         &self.slots[self.offsets[i] as usize..self.offsets[i + 1] as usize]
@@ -581,7 +653,8 @@ mod tests {
     }
 
     /// The neighbour list holds exactly the brute-force pairs within (hᵢ + hⱼ), with
-    /// smoothing lengths varying between particles.
+    /// smoothing lengths varying between particles: each mutual pair (same block, both
+    /// with rows) once, in the row of the smaller index, every other pair in its row.
     #[test]
     fn neighbour_list_matches_brute_force() {
         let mut entries = lattice(7, 0.1);
@@ -592,18 +665,62 @@ mod tests {
         let h_max = entries.position.iter().map(|p| p[3]).fold(0.0, f64::max);
         let mut grid = NeighbourGrid::default();
         grid.build(&entries, h_max);
-        let mut list = NeighbourList::default();
-        list.build(&grid, &entries, 2.0, h_max, None);
+        for block in [1, 50, 128, PAIR_BLOCK] {
+            let mut list = NeighbourList::with_block(block);
+            list.build(&grid, &entries, 2.0, h_max, None);
+            check_against_brute_force(&entries, &grid, &list);
+        }
+    }
+
+    /// With quiet cells: the rows of quiet particles are empty, and their pairs with
+    /// awake ones are one-sided.
+    #[test]
+    fn quiet_partners_are_one_sided() {
+        let entries = lattice(7, 0.1);
+        let h_max = 0.12;
+        let mut grid = NeighbourGrid::default();
+        grid.build(&entries, h_max);
+        let awake: Vec<bool> = (0..grid.cell_start.len() - 1).map(|c| c % 3 != 0).collect();
+        let mut list = NeighbourList::with_block(100);
+        list.build(&grid, &entries, 2.0, h_max, Some(&awake));
+        for i in 0..entries.n_real {
+            let (mutual, one_sided) = list.row(i);
+            if !awake[grid.entry_cell[i] as usize] {
+                assert!(list.of(i).is_empty());
+                continue;
+            }
+            for &s in mutual {
+                let j = grid.sorted_entry[s as usize] as usize;
+                assert!(j > i && j / 100 == i / 100 && awake[grid.entry_cell[j] as usize]);
+            }
+            for &s in one_sided {
+                let j = grid.sorted_entry[s as usize] as usize;
+                assert!(j / 100 != i / 100 || !awake[grid.entry_cell[j] as usize]);
+            }
+        }
+    }
+
+    fn check_against_brute_force(entries: &Entries, grid: &NeighbourGrid, list: &NeighbourList) {
+        let n = entries.n_real;
+        let mut rows: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for i in 0..n {
+            let (mutual, one_sided) = list.row(i);
+            for &s in mutual {
+                let j = grid.sorted_entry[s as usize];
+                assert!(j as usize > i && j as usize / list.block() == i / list.block());
+                rows[i].push(j);
+                rows[j as usize].push(i as u32);
+            }
+            for &s in one_sided {
+                rows[i].push(grid.sorted_entry[s as usize]);
+            }
+        }
         for i in 0..entries.position.len() {
             let pi = entries.position[i];
             let near = |q: &[f64; 4]| {
                 (0..3).map(|k| (pi[k] - q[k]).powi(2)).sum::<f64>() < (pi[3] + q[3]).powi(2)
             };
-            let mut found: Vec<u32> = list
-                .of(i)
-                .iter()
-                .map(|&s| grid.sorted_entry[s as usize])
-                .collect();
+            let mut found = rows[i].clone();
             found.sort_unstable();
             let brute: Vec<u32> = if entries.included[i] {
                 (0..entries.position.len())

@@ -70,7 +70,7 @@ fn momentum_conserved_to_round_off_and_energy_bounded() {
     );
 }
 
-/// The result does not depend on the thread count, bit for bit.
+/// The result does not depend on the thread count (1 to 4), bit for bit.
 #[test]
 fn one_and_two_threads_are_bitwise_identical() {
     let planes = quarter_planes();
@@ -98,12 +98,15 @@ fn one_and_two_threads_are_bitwise_identical() {
         s.snapshot()
     };
     for energy_equation in [EnergyEquation::MidStep, EnergyEquation::Compatible] {
-        let (a, b) = (run(1, energy_equation), run(2, energy_equation));
-        assert_eq!(a.position, b.position);
-        assert_eq!(a.velocity, b.velocity);
-        assert_eq!(a.density, b.density);
-        assert_eq!(a.internal_energy, b.internal_energy);
-        assert_eq!(a.von_mises, b.von_mises);
+        let a = run(1, energy_equation);
+        for threads in [2, 3, 4] {
+            let b = run(threads, energy_equation);
+            assert_eq!(a.position, b.position, "{threads} threads");
+            assert_eq!(a.velocity, b.velocity, "{threads} threads");
+            assert_eq!(a.density, b.density, "{threads} threads");
+            assert_eq!(a.internal_energy, b.internal_energy, "{threads} threads");
+            assert_eq!(a.von_mises, b.von_mises, "{threads} threads");
+        }
     }
 }
 
