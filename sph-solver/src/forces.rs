@@ -155,20 +155,31 @@ fn pair<K: Kernel, const INTEGRAL: bool>(
     let r2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
     let h = 0.5 * (pi[3] + pj[3]);
     let r = r2.sqrt();
-    let f = K::gradient_factor(r, h) * k.gradient_scale;
+    // 1/h and 1/r from one division, 1/(h r); r is held off zero (coincident particles,
+    // whose gradient vanishes with xᵢⱼ) so that 1/h stays finite.
+    let r_held = r.max(1e-9 * h);
+    let inv_hr = 1.0 / (h * r_held);
+    let inv_h = r_held * inv_hr;
+    let q = r * inv_h;
+    let f = K::gradient_factor_of(q, inv_h, h * h * inv_hr) * k.gradient_scale;
     let gradient = [dx[0] * f, dx[1] * f, dx[2] * f];
     let vdotx = v[0] * dx[0] + v[1] * dx[1] + v[2] * dx[2];
     let mut a: Sym3 = [0.0; 6];
-    let mut mu = 0.0;
-    let mut viscous_pressure = 0.0;
-    if vdotx < 0.0 {
-        mu = h * vdotx / (r2 + 0.01 * h * h);
-        let c_bar = 0.5 * (di.sound_speed + dj.sound_speed);
-        let rho_bar = 0.5 * (di.density + dj.density);
-        viscous_pressure = (-k.viscosity_alpha * c_bar * mu + k.viscosity_beta * mu * mu) / rho_bar;
-    }
+    // μ and Π from one division, 1/(D ρ̄) with D = r² + 0.01 h̄², computed for every pair
+    // and kept for approaching ones (Π is then zero for the others), without a branch.
+    let c_bar = 0.5 * (di.sound_speed + dj.sound_speed);
+    let rho_bar = 0.5 * (di.density + dj.density);
+    let softened = r2 + 0.01 * h * h;
+    let inv = 1.0 / (softened * rho_bar);
+    let mu = if vdotx < 0.0 {
+        h * vdotx * rho_bar * inv
+    } else {
+        0.0
+    };
+    let viscous_pressure =
+        mu * (-k.viscosity_alpha * c_bar + k.viscosity_beta * mu) * (softened * inv);
     if k.artificial_stress_on && (di.tension || dj.tension) {
-        let ratio = K::shape(r / h) / k.reference_shape;
+        let ratio = K::shape(q) / k.reference_shape;
         let fn_ = if INTEGRAL {
             integer_power(ratio, k.artificial_stress_exponent as u32)
         } else {
@@ -226,13 +237,15 @@ fn for_each_block<T: Send + Default>(
     });
 }
 
-/// The pair volume Vⱼ of the velocity gradient: mⱼ/ρⱼ, or mⱼ/max(ρᵢ, ρⱼ).
+/// The pair volumes of the velocity gradient, (Vⱼ for i, Vᵢ for j): mⱼ/ρⱼ and mᵢ/ρᵢ, or
+/// mⱼ/max(ρᵢ, ρⱼ) and mᵢ/max(ρᵢ, ρⱼ) (one division).
 #[inline(always)]
-fn pair_volume(k: &PairConstants, di: &NeighbourData, dj: &NeighbourData) -> f64 {
+fn pair_volumes(k: &PairConstants, di: &NeighbourData, dj: &NeighbourData) -> (f64, f64) {
     if k.volume_at_denser_density {
-        dj.mass / dj.density.max(di.density)
+        let inv = 1.0 / dj.density.max(di.density);
+        (dj.mass * inv, di.mass * inv)
     } else {
-        dj.mass / dj.density
+        (dj.mass / dj.density, di.mass / di.density)
     }
 }
 
@@ -301,13 +314,14 @@ fn block_deformation<K: Kernel, const INTEGRAL: bool>(
             let dissipation = viscous_power + 0.5 * p.artificial_stress_power();
             let product: [[f64; 3]; 3] =
                 std::array::from_fn(|a| std::array::from_fn(|b| v[a] * g[b]));
-            own.add_pair(&product, pair_volume(k, di, dj), dj.mass, dissipation);
-            (dj, product, dissipation)
+            let (volume_j, volume_i) = pair_volumes(k, di, dj);
+            own.add_pair(&product, volume_j, dj.mass, dissipation);
+            (product, volume_i, dissipation)
         };
         for &s in mutual {
-            let (dj, product, dissipation) = visit(s);
+            let (product, volume_i, dissipation) = visit(s);
             let j = grid.sorted_entry[s as usize] as usize;
-            sums[j - first].add_pair(&product, pair_volume(k, dj, di), di.mass, dissipation);
+            sums[j - first].add_pair(&product, volume_i, di.mass, dissipation);
         }
         for &s in one_sided {
             visit(s);

@@ -13,6 +13,10 @@ pub trait Kernel: Send + Sync + 'static {
     fn shape(q: f64) -> f64;
     /// (1/r) ∂W/∂r (1/m⁵): ∇ᵢW(xᵢ − xⱼ) = (xᵢ − xⱼ) · `gradient_factor`. Finite at r = 0.
     fn gradient_factor(r: f64, h: f64) -> f64;
+    /// [`gradient_factor`](Self::gradient_factor) from q = r/h, 1/h and h/r, which the
+    /// pair loops get from one division; every piece of the kernel is evaluated and one
+    /// selected, without a branch (which piece a pair falls in is not predictable).
+    fn gradient_factor_of(q: f64, inv_h: f64, h_over_r: f64) -> f64;
 }
 
 /// The gradient moment κ = −Σⱼ Vⱼ (xⱼ − xᵢ)ₓ ∂W/∂xᵢ(xᵢ − xⱼ) of an infinite cubic lattice
@@ -72,6 +76,17 @@ impl Kernel for CubicSpline {
             0.0
         }
     }
+
+    #[inline(always)]
+    fn gradient_factor_of(q: f64, inv_h: f64, h_over_r: f64) -> f64 {
+        let inv_h2 = inv_h * inv_h;
+        let sigma = std::f64::consts::FRAC_1_PI * inv_h2 * inv_h2 * inv_h;
+        let t = 2.0 - q;
+        let inner = sigma * (-3.0 + 2.25 * q);
+        let outer = -0.75 * sigma * t * t * h_over_r;
+        let beyond_inner = if q < 2.0 { outer } else { 0.0 };
+        if q < 1.0 { inner } else { beyond_inner }
+    }
 }
 
 #[cfg(test)]
@@ -109,6 +124,14 @@ mod tests {
             let d = 1e-6;
             let fd = (CubicSpline::value(r + d, h) - CubicSpline::value(r - d, h)) / (2.0 * d);
             assert_relative_eq!(CubicSpline::gradient_factor(r, h) * r, fd, epsilon = 1e-7);
+        }
+        for &r in &[1e-9, 0.1, 0.5, 1.0, 1.29, 1.31, 2.0, 2.5, 2.6, 3.0] {
+            let fast = CubicSpline::gradient_factor_of(r / h, 1.0 / h, h / r);
+            assert_relative_eq!(
+                fast,
+                CubicSpline::gradient_factor(r, h),
+                max_relative = 1e-14
+            );
         }
         assert_eq!(CubicSpline::value(2.6, h), 0.0);
         assert_eq!(CubicSpline::gradient_factor(2.6, h), 0.0);

@@ -447,6 +447,45 @@ pub struct NeighbourList {
     block: usize,
 }
 
+/// Scratch of one row of the list build.
+#[derive(Debug, Default)]
+struct RowScratch {
+    /// Slots within the support of the row's particle, in scan order.
+    within: Vec<u32>,
+    mutual: Vec<u32>,
+    one_sided: Vec<u32>,
+}
+
+impl RowScratch {
+    /// Fills `within` with the slots of `runs` within the support of the entry at `p`:
+    /// r² < `half_sq` (hᵢ + hⱼ)². Every candidate is written and the count advances by
+    /// the test's outcome, without a branch: about half the candidates of a ball fail the
+    /// test, in no predictable pattern.
+    #[inline(always)]
+    fn within_support(
+        &mut self,
+        grid: &NeighbourGrid,
+        p: &[f64; 4],
+        half_sq: f64,
+        runs: impl Iterator<Item = Range<usize>>,
+    ) {
+        self.within.clear();
+        for run in runs {
+            let start = self.within.len();
+            self.within.resize(start + run.len(), 0);
+            let mut k = start;
+            for (s, pj) in run.clone().zip(&grid.sorted_position[run]) {
+                let d = [p[0] - pj[0], p[1] - pj[1], p[2] - pj[2]];
+                let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                let hsum = p[3] + pj[3];
+                self.within[k] = s as u32;
+                k += (r2 < half_sq * hsum * hsum) as usize;
+            }
+            self.within.truncate(k);
+        }
+    }
+}
+
 /// Particles per chunk of the parallel list build; fixed so the list is the same for
 /// any thread count.
 const LIST_CHUNK: usize = 1024;
@@ -493,9 +532,17 @@ impl NeighbourList {
         let n = entries.n_real;
         let block = self.block();
         let half_sq = 0.25 * support_factor * support_factor;
-        let has_row = |e: usize| {
-            e < n && entries.included[e] && awake.is_none_or(|a| a[grid.entry_cell[e] as usize])
+        // Whether entry e is a real particle with a row, without branches (e indexes
+        // `included` and `entry_cell`, which cover the ghosts too).
+        let has_row_flag = |e: usize| {
+            (e < n)
+                & entries.included[e]
+                & awake.is_none_or(|a| {
+                    let cell = grid.entry_cell[e];
+                    (cell != u32::MAX) && a[cell as usize]
+                })
         };
+        let has_row = |e: usize| e < n && has_row_flag(e);
         type Chunk = (Vec<(u32, u32)>, Vec<u32>);
         let chunks: Vec<Chunk> = (0..n.div_ceil(LIST_CHUNK))
             .into_par_iter()
@@ -503,35 +550,40 @@ impl NeighbourList {
                 let range = c * LIST_CHUNK..((c + 1) * LIST_CHUNK).min(n);
                 let mut counts = Vec::with_capacity(range.len());
                 let mut slots = Vec::with_capacity(range.len() * 40);
-                let mut one_sided = Vec::with_capacity(64);
+                let mut scratch = RowScratch::default();
                 for i in range {
                     let before = slots.len();
                     if has_row(i) {
                         let pi = entries.position[i];
-                        for run in grid.ball(&pi, 0.5 * support_factor * (pi[3] + h_max)) {
-                            for s in run {
-                                let pj = &grid.sorted_position[s];
-                                let d = [pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]];
-                                let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                                let hsum = pi[3] + pj[3];
-                                if r2 >= half_sq * hsum * hsum {
-                                    continue;
-                                }
-                                let j = grid.sorted_entry[s] as usize;
-                                if j / block == i / block && has_row(j) {
-                                    // Mutual: listed in the row of the smaller index only.
-                                    if j > i {
-                                        slots.push(s as u32);
-                                    }
-                                } else {
-                                    one_sided.push(s as u32);
-                                }
-                            }
+                        let first = i / block * block;
+                        let runs = grid.ball(&pi, 0.5 * support_factor * (pi[3] + h_max));
+                        scratch.within_support(grid, &pi, half_sq, runs);
+                        // Branch-free sorting of the neighbours into mutual pairs of the
+                        // block (kept in the smaller index's row only) and one-sided
+                        // ones: which way each goes is close to a coin toss.
+                        let RowScratch {
+                            within,
+                            mutual,
+                            one_sided,
+                        } = &mut scratch;
+                        let (mut m, mut o) = (0, 0);
+                        mutual.resize(within.len(), 0);
+                        one_sided.resize(within.len(), 0);
+                        for &s in within.iter() {
+                            let j = grid.sorted_entry[s as usize] as usize;
+                            let same_block = j.wrapping_sub(first) < block;
+                            let is_mutual = same_block & has_row_flag(j);
+                            mutual[m] = s;
+                            m += (is_mutual & (j > i)) as usize;
+                            one_sided[o] = s;
+                            o += !is_mutual as usize;
                         }
+                        slots.extend_from_slice(&mutual[..m]);
+                        slots.extend_from_slice(&one_sided[..o]);
+                        counts.push((m as u32, (slots.len() - before) as u32));
+                    } else {
+                        counts.push((0, 0));
                     }
-                    let mutual = (slots.len() - before) as u32;
-                    slots.append(&mut one_sided);
-                    counts.push((mutual, (slots.len() - before) as u32));
                 }
                 (counts, slots)
             })
