@@ -1,8 +1,8 @@
 //! The master algorithm: handshake, interface set-up, and the lockstep step loop of
-//! DESIGN.md (Coupling): Prepare both → agree dt → map loads → advance the structure →
-//! interpolate kinematics → advance the particles. The particles that the structure's
-//! hybrid elements turned into during its advance go to the particles with theirs; those
-//! that become candidates join every penalty contact.
+//! docs/design.md (Coupling, "The step"): Prepare both → agree dt → map loads → advance
+//! the structure → interpolate kinematics → advance the particles. The particles that
+//! the structure's hybrid elements turned into during its advance go to the particles
+//! with theirs; those that become candidates join every penalty contact.
 //!
 //! With [`MasterOptions::checkpoint`] the loop writes coupled checkpoints, and
 //! given a [`Restart`] it continues from one (see [`crate::checkpoint`]).
