@@ -1,5 +1,6 @@
 //! Interface mapping between particles and structure faces, all in the coupler (the
-//! solvers only expose records): tied slaves, bonded penalty ties and penalty contact.
+//! solvers only expose records): tied slaves (a conservative mapping of forces and a
+//! consistent mapping of kinematics, [`Tied`]), bonded penalty ties and penalty contact.
 //!
 //! Indices: `particle` indexes the particle participant's candidate records, `node`
 //! the structure's interface node records, both in the order of their `Interface`
@@ -121,9 +122,20 @@ pub fn attach(
     Ok(out)
 }
 
-/// Tied interface: the slaves' mass and forces go to the master nodes by the shape
-/// functions, and the master-node velocities come back to the slaves. With one dt for
-/// both solvers this is the monolithic central-difference update of the joined body.
+/// Tied interface: a conservative mapping of forces and a consistent mapping of
+/// kinematics between the slaves and the master nodes of their faces, both by the
+/// face's shape functions Nₐ(ξₛ, ηₛ) at the slave's projection point.
+///
+/// - Forces (and mass) go conservatively from the slaves to the master nodes,
+///   Fₐ = Σₛ Nₐ fₛ ([`add_forces`](Self::add_forces), [`add_mass`](Self::add_mass)):
+///   the transpose of the kinematic map, so the total force and the work
+///   Σₐ Fₐ·vₐ = Σₛ fₛ·vₛ are the same on both sides (Σₐ Nₐ = 1).
+/// - Kinematics come back consistently from the master nodes to the slaves,
+///   vₛ = Σₐ Nₐ vₐ ([`slave_velocities`](Self::slave_velocities)): a slave moves with
+///   the point of the face it is tied to.
+///
+/// With one dt for both solvers this is the monolithic central-difference update of
+/// the joined body.
 ///
 /// The tie follows the structure's boundary: when a slave's face leaves the surface (the
 /// element under it erodes, or the hybrid zone turns it into particles) the slave is
@@ -170,7 +182,8 @@ impl Tied {
         }
     }
 
-    /// Fₐ += Σₛ Nₐ fₛ with fₛ the slave's own SPH force at tⁿ.
+    /// The conservative mapping of forces: Fₐ += Σₛ Nₐ fₛ over the held slaves, with fₛ
+    /// the slave's force at tⁿ (its own SPH force, or a penalty force on it).
     pub fn add_forces(&self, particle_force: &[Vec3], node_force: &mut [Vec3]) {
         for s in self.held() {
             let f = particle_force[s.particle];
@@ -182,7 +195,8 @@ impl Tied {
         }
     }
 
-    /// vₛ = Σₐ Nₐ vₐ^{n+½}, the held slaves' prescribed velocities.
+    /// The consistent mapping of kinematics: vₛ = Σₐ Nₐ vₐ^{n+½}, the held slaves'
+    /// prescribed velocities.
     pub fn slave_velocities(&self, node_velocity: &[Vec3]) -> Vec<(usize, Vec3)> {
         self.held()
             .map(|s| (s.particle, interpolate(s, node_velocity)))

@@ -219,6 +219,54 @@ impl Gradient {
     }
 }
 
+/// Hourglass mode rates q̇_iα = Σ_I v_iI γ_αI (m/s) of the nodal velocities `v[i][I]`
+/// (m/s) on the hourglass shape vectors `gamma[α][I]` ([`Gradient::hourglass_vectors`])
+/// (Flanagan & Belytschko 1981): zero for every linear velocity field.
+#[inline(always)]
+pub fn hourglass_rates(gamma: &[[f64; 8]; 4], v: &[[f64; 8]; 3]) -> [[f64; 4]; 3] {
+    let mut qdot = [[0.0; 4]; 3];
+    for i in 0..3 {
+        for al in 0..4 {
+            let mut s = 0.0;
+            for a in 0..8 {
+                s += v[i][a] * gamma[al][a];
+            }
+            qdot[i][al] = s;
+        }
+    }
+    qdot
+}
+
+/// The Flanagan–Belytschko hourglass force: adds
+///
+/// f_iI ← f_iI − Σ_α Q_iα γ_αI
+///
+/// to the nodal forces `force[I][i]` (N), for the generalised hourglass stresses
+/// `q[i][α]` = Q_iα (N, conjugate to the mode rates q̇_iα of
+/// [`hourglass_rates`]) and the hourglass shape vectors `gamma[α][I]` = γ_αI
+/// ([`Gradient::hourglass_vectors`]). Because γ_α is orthogonal to every linear
+/// velocity field, the force does work only on the hourglass modes, Σ_iα Q_iα q̇_iα, and
+/// leaves the mean-strain element's constant-strain response alone.
+///
+/// Q resists the modes either viscously, Q_iα = (κ/4) ρ c V^{2/3} q̇_iα, or as a
+/// stiffness, Q_iα^{n+1} = Q_iα^n + κ ρc² (B:B)/(8V) Δt q̇_iα (eq. 56 with λ + 2μ → ρc²),
+/// κ the hourglass coefficient (the element update applies both).
+///
+/// Source: D. P. Flanagan and T. Belytschko (1981), "A uniform strain hexahedron and
+/// quadrilateral with orthogonal hourglass control", Int. J. Numer. Meth. Eng. 17,
+/// 679–706.
+#[inline(always)]
+pub fn add_hourglass_forces(q: &[[f64; 4]; 3], gamma: &[[f64; 8]; 4], force: &mut [[f64; 3]; 8]) {
+    for (a, fa) in force.iter_mut().enumerate() {
+        for i in 0..3 {
+            fa[i] -= q[i][0] * gamma[0][a]
+                + q[i][1] * gamma[1][a]
+                + q[i][2] * gamma[2][a]
+                + q[i][3] * gamma[3][a];
+        }
+    }
+}
+
 /// Characteristic length L_e = V / A_max (m) for the CFL step (LS-DYNA theory manual,
 /// "Time step control", solid elements), A_max the largest face area (each face's area is
 /// half the norm of its diagonals' cross product, exact for plane faces).
