@@ -136,18 +136,17 @@ struct Nodes {
 impl Nodes {
     #[inline(always)]
     fn gather(conn: &[u32; 8], x: &[[f64; 3]], v: &[[f64; 3]]) -> Self {
-        let mut nodes = Nodes {
-            x: [[0.0; 8]; 3],
-            v: [[0.0; 8]; 3],
-        };
+        // Filled as locals: zeroing the struct's fields in place costs a memset call.
+        let mut xn = [[0.0; 8]; 3];
+        let mut vn = [[0.0; 8]; 3];
         for (a, &n) in conn.iter().enumerate() {
             let (p, u) = (x[n as usize], v[n as usize]);
             for i in 0..3 {
-                nodes.x[i][a] = p[i];
-                nodes.v[i][a] = u[i];
+                xn[i][a] = p[i];
+                vn[i][a] = u[i];
             }
         }
-        nodes
+        Nodes { x: xn, v: vn }
     }
 }
 

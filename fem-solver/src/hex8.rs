@@ -250,7 +250,8 @@ pub fn hourglass_rates(gamma: &[[f64; 8]; 4], v: &[[f64; 8]; 3]) -> [[f64; 4]; 3
 ///
 /// Q resists the modes either viscously, Q_iα = (κ/4) ρ c V^{2/3} q̇_iα, or as a
 /// stiffness, Q_iα^{n+1} = Q_iα^n + κ ρc² (B:B)/(8V) Δt q̇_iα (eq. 56 with λ + 2μ → ρc²),
-/// κ the hourglass coefficient (the element update applies both).
+/// κ the hourglass coefficient; the element update applies the form the case names in
+/// `fem.hourglass`.
 ///
 /// Source: D. P. Flanagan and T. Belytschko (1981), "A uniform strain hexahedron and
 /// quadrilateral with orthogonal hourglass control", Int. J. Numer. Meth. Eng. 17,
