@@ -6,10 +6,10 @@ use std::path::Path;
 use std::time::Instant;
 
 use hvi_case::{LoadedCase, MetricsSettings};
-use serde::Deserialize;
-use serde_json::{Value, json};
 use hvi_sph_solver::metrics::SensitivityTable;
 use hvi_sph_solver::output::sensitivity_md;
+use serde::Deserialize;
+use serde_json::{Value, json};
 
 use crate::checkpoint::Restart;
 use crate::launch::{LaunchSpec, Transport, launch};

@@ -232,8 +232,8 @@ fn check(
         say!("  mock partner: {m:?}");
     }
     if let Some(model) = &c.fem {
-        let fem =
-            hvi_fem_solver::FemSolver::new(&loaded, 1).map_err(|e| CliError::Usage(e.to_string()))?;
+        let fem = hvi_fem_solver::FemSolver::new(&loaded, 1)
+            .map_err(|e| CliError::Usage(e.to_string()))?;
         let mut per_part = vec![0_usize; model.parts.len()];
         for &p in fem.element_parts() {
             if let Some(n) = per_part.get_mut(p as usize) {

@@ -104,8 +104,9 @@ fn participant(
     if !(deadline_s.is_finite() && deadline_s > 0.0) {
         return Err(format!("--deadline-s must be positive, got {deadline_s}"));
     }
-    let mut p = hvi_fem_solver::participant::FemParticipant::new(&loaded, threads.max(1), Some(out))
-        .map_err(|e| e.to_string())?;
+    let mut p =
+        hvi_fem_solver::participant::FemParticipant::new(&loaded, threads.max(1), Some(out))
+            .map_err(|e| e.to_string())?;
     hvi_protocol::shm::serve_over_shm(
         &mut p,
         connect,

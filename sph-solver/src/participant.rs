@@ -45,12 +45,12 @@ use std::path::{Path, PathBuf};
 
 use hvi_case::coupling::{Interface, SphGauge};
 use hvi_case::{Aabb, LoadedCase, MetricsSettings, TimeSettings};
+use hvi_materials::StressPoint;
 use hvi_protocol::checkpoint::{self, Header};
 use hvi_protocol::{
     Advanced, InterfaceDescription, NewParticle, Participant, ParticipantError, Record, Report,
     Role, Summary,
 };
-use hvi_materials::StressPoint;
 use serde::{Deserialize, Serialize};
 
 use crate::gauges::GaugeRecorder;
