@@ -351,7 +351,8 @@ fn spawn_child(run: &ShmRun, name: &str) -> Arc<Mutex<Child>> {
     let child = Command::new(std::env::current_exe().unwrap())
         .args([
             "--exact",
-            "child_participant",
+            // The test's path in the crate's one test binary (tests/main.rs).
+            "shm::child_participant",
             "--nocapture",
             "--test-threads=1",
         ])
