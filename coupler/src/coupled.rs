@@ -5,9 +5,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
 
+use hvi_analysis::metrics::SensitivityTable;
+use hvi_analysis::report::sensitivity_md;
 use hvi_case::{LoadedCase, MetricsSettings};
-use hvi_sph_solver::metrics::SensitivityTable;
-use hvi_sph_solver::output::sensitivity_md;
 use serde::Deserialize;
 use serde_json::{Value, json};
 

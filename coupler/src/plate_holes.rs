@@ -27,11 +27,11 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use hvi_analysis::ParticleView;
+use hvi_analysis::metrics::SensitivityTable;
+use hvi_analysis::metrics::debris::PlateGeometry;
 use hvi_case::{Axis, LoadedCase, MetricsSettings, Shape};
 use hvi_plot::vtk::{Frame, PvdEntry, read_frame, read_pvd};
-use hvi_sph_solver::ParticleView;
-use hvi_sph_solver::metrics::SensitivityTable;
-use hvi_sph_solver::metrics::debris::PlateGeometry;
 
 use crate::partner::CouplerError;
 
@@ -283,7 +283,7 @@ fn zone_reach(shape: &Shape, plate: &PlateGeometry) -> f64 {
 /// margin the elements, which lie beyond the edge, change neither the annuli up to the
 /// hole's edge nor the open bins round the axis, so the particles' holes stand.
 pub fn reaches_past_sph_zones(loaded: &LoadedCase, metrics: &BTreeMap<String, f64>) -> bool {
-    let Ok(Some(tracker)) = hvi_sph_solver::whipple_tracker(loaded) else {
+    let Ok(Some(tracker)) = hvi_analysis::whipple_tracker(loaded) else {
         return false;
     };
     let MetricsSettings::Whipple(m) = &loaded.case.metrics else {
@@ -320,7 +320,7 @@ pub type StandingHoles = (BTreeMap<String, f64>, SensitivityTable);
 /// model, or the run wrote no frames at common times.
 pub fn measure(loaded: &LoadedCase, out: &Path) -> Result<Option<StandingHoles>, CouplerError> {
     let Some(mut tracker) =
-        hvi_sph_solver::whipple_tracker(loaded).map_err(|e| CouplerError::Setup(e.to_string()))?
+        hvi_analysis::whipple_tracker(loaded).map_err(|e| CouplerError::Setup(e.to_string()))?
     else {
         return Ok(None);
     };

@@ -9,8 +9,11 @@ use std::time::Duration;
 use hvi_case::{CaseError, LoadOptions, LoadedCase};
 use hvi_protocol::checkpoint::CheckpointOptions;
 
+use hvi_analysis::MetricsReport;
+use hvi_analysis::report::metrics_table;
+
 use crate::SphParticipant;
-use crate::output::{MetricsReport, OutputError};
+use crate::output::OutputError;
 use crate::participant::NAME;
 use crate::run::{RunError, RunOptions, run_case};
 
@@ -250,44 +253,4 @@ pub fn run_sph(args: &RunArgs, case: &LoadedCase) -> Result<MetricsReport, CliEr
     let report = run_case(case, &options)?;
     print!("{}", metrics_table(&report));
     Ok(report)
-}
-
-/// The metrics against the reference, as a plain-text table.
-pub fn metrics_table(report: &MetricsReport) -> String {
-    let mut s = format!(
-        "{} ({}): {} particles, {} steps, {:.1} s wall, energy error {:+.3} %\n",
-        report.case,
-        if report.resolution.is_empty() {
-            "as written"
-        } else {
-            &report.resolution
-        },
-        report.particles,
-        report.steps,
-        report.wall_s,
-        100.0 * report.energy.relative_error
-    );
-    s.push_str(&format!(
-        "{:<40} {:>12} {:>12} {:>9}\n",
-        "metric", "value", "reference", "error %"
-    ));
-    for (name, value) in &report.metrics {
-        let reference = report
-            .reference
-            .get(name)
-            .map(|r| format!("{r:.4}"))
-            .unwrap_or_default();
-        let error = report
-            .error_pct
-            .get(name)
-            .map(|e| format!("{e:+.2}"))
-            .unwrap_or_default();
-        s.push_str(&format!(
-            "{name:<40} {value:>12.4} {reference:>12} {error:>9}\n"
-        ));
-    }
-    for name in &report.unavailable {
-        s.push_str(&format!("{name:<40} {:>12}\n", "unavailable"));
-    }
-    s
 }

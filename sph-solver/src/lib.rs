@@ -1,12 +1,20 @@
 //! SPH solid-dynamics solver for hypervelocity impact.
+//!
+//! * The solver: [`particles`], [`kernel`], [`neighbours`], [`forces`], [`solver`]
+//!   ([`Solver`]), [`guards`], [`gauges`], [`scene`], and [`state`] (balances, stage
+//!   times, the [`Snapshot`] whose view the metrics read).
+//! * Driving it: [`run`] (a case to its end, with checkpoints), [`participant`] (the
+//!   SPH side of a coupled run), [`cli`] (the command line of both).
+//! * [`output`]: the run's own files, `history.csv`, the ParaView frames and
+//!   `gauges.csv`.
+//!
+//! What a run measures and reports (`metrics.json`, `report.md`) is `hvi_analysis`'s.
 
 pub mod cli;
 pub mod forces;
 pub mod gauges;
 pub mod guards;
 pub mod kernel;
-mod measurement;
-pub mod metrics;
 pub mod neighbours;
 pub mod output;
 pub mod participant;
@@ -15,13 +23,10 @@ pub mod run;
 pub mod scene;
 pub mod solver;
 pub mod state;
-pub mod view;
 
-pub use measurement::whipple_tracker;
 pub use participant::SphParticipant;
 pub use solver::{Adopted, Solver, SolverState};
 pub use state::{Energies, Removed, Snapshot, StageTimes, StepInfo};
-pub use view::ParticleView;
 
 /// Errors of the SPH solver.
 #[derive(Debug, thiserror::Error)]
@@ -31,4 +36,10 @@ pub enum SphError {
     /// A stability guard tripped (see [`guards`]).
     #[error(transparent)]
     Guard(Box<hvi_case::guards::GuardViolation>),
+}
+
+impl From<hvi_analysis::SetupError> for SphError {
+    fn from(e: hvi_analysis::SetupError) -> Self {
+        Self::Setup(e.0)
+    }
 }

@@ -43,6 +43,7 @@
 
 use std::path::{Path, PathBuf};
 
+use hvi_analysis::{Measurement, MetricsReport};
 use hvi_case::coupling::{Interface, SphGauge};
 use hvi_case::{Aabb, LoadedCase, MetricsSettings, TimeSettings};
 use hvi_materials::StressPoint;
@@ -54,8 +55,7 @@ use hvi_protocol::{
 use serde::{Deserialize, Serialize};
 
 use crate::gauges::GaugeRecorder;
-use crate::measurement::Measurement;
-use crate::output::{HistoryRow, HistoryWriter, MetricsReport, OutputError, ParaviewSeries};
+use crate::output::{HistoryRow, HistoryWriter, OutputError, ParaviewSeries};
 use crate::{Adopted, Solver, SphError};
 
 mod restart;
@@ -202,7 +202,7 @@ impl SphParticipant {
             .collect();
         let measurement = match &case.case.metrics {
             MetricsSettings::DebrisCloud(_) | MetricsSettings::Whipple(_) => {
-                let (measurement, contact) = Measurement::new(case, &solver)?;
+                let (measurement, contact) = Measurement::new(case, &solver.snapshot().view())?;
                 let c = &case.case;
                 Some(CaseMeasurement {
                     measurement,
@@ -704,7 +704,7 @@ impl Participant for SphParticipant {
             report.set_metrics(metrics, d.reference.clone());
             report
                 .write(&dir.join("metrics.json"))
-                .map_err(output_error)?;
+                .map_err(|e| output_error(e.into()))?;
         }
         Ok(())
     }

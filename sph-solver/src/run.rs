@@ -16,11 +16,12 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+use hvi_analysis::Measurement;
+use hvi_analysis::report::{EnergyBalance, MetricsReport, write_report_md};
 use hvi_case::LoadedCase;
 use hvi_protocol::checkpoint::CheckpointError;
 
-pub(crate) use crate::measurement::Measurement;
-use crate::output::{EnergyBalance, HistoryRow, MetricsReport, OutputError, write_report_md};
+use crate::output::{HistoryRow, OutputError};
 use crate::{Solver, SphError};
 
 mod checkpoint;
@@ -118,7 +119,8 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
     let c = &case.case;
     let mut solver = Solver::new(case, options.threads)?;
     let particles = solver.particles.len();
-    let (mut measurement, contact) = Measurement::new(case, &solver)?;
+    let (mut measurement, contact) =
+        Measurement::new(case, &solver.snapshot().view()).map_err(SphError::from)?;
     let t_end = c.time.end;
     let t_measure = c.time.measurement_time(contact);
 
@@ -259,7 +261,7 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
     report.energy = EnergyBalance::new(initial, last_row.total_j);
     let metrics = measurement.finish(&mut report);
     report.set_metrics(metrics, c.reference.clone());
-    report.add_stage_times(solver.stage_times());
+    solver.stage_times().add_to(&mut report);
     report.add_diagnostic("removed_particles", solver.removed().count as f64);
     report.add_diagnostic("quiet_particle_step_share", solver.quiet_share());
     report.add_diagnostic(
@@ -271,7 +273,9 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
         "particle_steps_per_s_per_thread",
         particles as f64 * report.steps as f64 / report.wall_s / report.threads as f64,
     );
-    report.write(&options.out.join("metrics.json"))?;
-    write_report_md(&options.out.join("report.md"), &report, &[])?;
+    report
+        .write(&options.out.join("metrics.json"))
+        .map_err(OutputError::from)?;
+    write_report_md(&options.out.join("report.md"), &report, &[]).map_err(OutputError::from)?;
     Ok(report)
 }

@@ -1,7 +1,7 @@
 //! What the solver reports about its state: balances, removed material, stage times,
 //! step results and owned snapshots of the particle fields.
 
-use crate::view::ParticleView;
+use hvi_analysis::{MetricsReport, ParticleView};
 
 /// Mass, momentum and energy carried away by deactivated particles.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -63,6 +63,23 @@ impl StageTimes {
     pub fn total(&self) -> f64 {
         self.neighbour_search + self.forces + self.stress_update + self.integration
     }
+
+    /// Adds to `report`'s diagnostics where the step's wall time went: the seconds of
+    /// each stage (`time_<stage>_s`), their shares of the stages' total
+    /// (`time_share_<stage>`), and the particle-steps they covered (`particle_steps`).
+    pub fn add_to(&self, report: &mut MetricsReport) {
+        let total = self.total().max(f64::MIN_POSITIVE);
+        for (stage, s) in [
+            ("neighbour_search", self.neighbour_search),
+            ("forces", self.forces),
+            ("stress_update", self.stress_update),
+            ("integration", self.integration),
+        ] {
+            report.add_diagnostic(format!("time_{stage}_s"), s);
+            report.add_diagnostic(format!("time_share_{stage}"), s / total);
+        }
+        report.add_diagnostic("particle_steps", self.particle_steps as f64);
+    }
 }
 
 /// What one step did.
@@ -114,5 +131,33 @@ impl Snapshot {
             damage: &self.damage,
             failed: &self.failed,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stage_times_give_seconds_shares_that_sum_to_one_and_particle_steps() {
+        let mut r = MetricsReport::new("c", "r");
+        StageTimes {
+            neighbour_search: 1.0,
+            forces: 2.0,
+            stress_update: 0.5,
+            integration: 0.5,
+            particle_steps: 1200,
+        }
+        .add_to(&mut r);
+        let d = &r.diagnostics;
+        assert_eq!(d["time_forces_s"], 2.0);
+        assert_eq!(d["time_share_forces"], 0.5);
+        assert_eq!(d["particle_steps"], 1200.0);
+        let shares: f64 = d
+            .iter()
+            .filter(|(k, _)| k.starts_with("time_share_"))
+            .map(|(_, v)| v)
+            .sum();
+        assert_eq!(shares, 1.0);
     }
 }

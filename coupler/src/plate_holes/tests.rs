@@ -2,9 +2,9 @@
 //! elements with the elements round the axis eroded.
 use std::path::PathBuf;
 
+use hvi_analysis::metrics::WhippleTracker;
 use hvi_case::{Axis, WhippleSettings};
 use hvi_plot::vtk::DataArray;
-use hvi_sph_solver::metrics::WhippleTracker;
 
 use super::*;
 

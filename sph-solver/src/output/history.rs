@@ -12,10 +12,10 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use hvi_analysis::ParticleView;
 use hvi_protocol::checkpoint;
 
 use super::{FileMark, OutputError};
-use crate::ParticleView;
 
 /// The standard columns.
 pub const HISTORY_COLUMNS: [&str; 12] = [
@@ -283,8 +283,8 @@ impl Drop for HistoryWriter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::test_support::Particles;
     use crate::output::test_dir;
+    use crate::output::test_support::Particles;
     use approx::assert_relative_eq;
 
     fn parse(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {

@@ -1,14 +1,15 @@
-//! Output writers (docs/design.md, "Outputs"): ParaView series of particle frames
-//! ([`vtk`]), the `history.csv` time series ([`history`]), the `gauges.csv` rows of the
-//! SPH gauges ([`gauges`]), `metrics.json` and `report.md` ([`report`]).
+//! The SPH run's own files (docs/design.md, "Outputs"): ParaView series of particle
+//! frames ([`vtk`]), the `history.csv` time series ([`history`]) and the `gauges.csv`
+//! rows of the SPH gauges ([`gauges`]). They record the solver's state as the run goes
+//! on, and a checkpoint marks where each stands ([`FileMark`]) so a restart continues
+//! them; `metrics.json` and `report.md`, the run's analysis, are `hvi_analysis::report`'s.
 //!
 //! Files that a reader may pick up while the run goes on (frames, the `.pvd`
-//! collection, `metrics.json`, `report.md`) are written to a temporary sibling and
-//! renamed into place, so an interrupted run never leaves a half-written one.
+//! collection) are written to a temporary sibling and renamed into place, so an
+//! interrupted run never leaves a half-written one.
 
 pub mod gauges;
 pub mod history;
-pub mod report;
 pub mod vtk;
 
 use std::io;
@@ -16,9 +17,6 @@ use std::path::{Path, PathBuf};
 
 pub use gauges::GaugeWriter;
 pub use history::{HistoryRow, HistoryWriter, RemovedTotals};
-pub use report::{
-    EnergyBalance, MetricsReport, error_pct, render_report_md, sensitivity_md, write_report_md,
-};
 pub use vtk::{FrameSummary, ParaviewSeries, write_vtp};
 
 /// An output file that could not be written; always names the path.
@@ -30,17 +28,14 @@ pub enum OutputError {
         #[source]
         source: io::Error,
     },
-    #[error("{}: cannot serialise JSON: {source}", path.display())]
-    Json {
-        path: PathBuf,
-        #[source]
-        source: serde_json::Error,
-    },
     #[error("{}: {message}", path.display())]
     Invalid { path: PathBuf, message: String },
     /// A checkpoint, or an output file to continue from one, is unusable.
     #[error(transparent)]
     Checkpoint(#[from] hvi_protocol::checkpoint::CheckpointError),
+    /// `metrics.json` or `report.md` could not be written.
+    #[error(transparent)]
+    Report(#[from] hvi_analysis::report::ReportError),
 }
 
 impl OutputError {
@@ -54,8 +49,9 @@ impl OutputError {
     /// The file or folder concerned.
     pub fn path(&self) -> &Path {
         match self {
-            Self::Io { path, .. } | Self::Json { path, .. } | Self::Invalid { path, .. } => path,
+            Self::Io { path, .. } | Self::Invalid { path, .. } => path,
             Self::Checkpoint(e) => e.path(),
+            Self::Report(e) => e.path(),
         }
     }
 }
@@ -110,4 +106,31 @@ pub(crate) fn test_dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
+}
+
+/// Synthetic particle sets for the output tests, built on the solver's [`crate::Snapshot`].
+#[cfg(test)]
+pub(crate) mod test_support {
+    pub use crate::Snapshot as Particles;
+
+    impl Particles {
+        /// Adds one particle with the given part, position, velocity, mass and h; the
+        /// other fields get plausible constants.
+        pub fn push(&mut self, part: u16, x: [f64; 3], v: [f64; 3], m: f64, h: f64) {
+            self.id.push(self.id.len() as u32);
+            self.part.push(part);
+            self.position.push(x);
+            self.velocity.push(v);
+            self.mass.push(m);
+            self.density.push(2703.0);
+            self.smoothing_length.push(h);
+            self.pressure.push(0.0);
+            self.von_mises.push(0.0);
+            self.plastic_strain.push(0.0);
+            self.internal_energy.push(0.0);
+            self.temperature.push(293.0);
+            self.damage.push(0.0);
+            self.failed.push(false);
+        }
+    }
 }

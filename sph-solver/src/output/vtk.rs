@@ -15,8 +15,9 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use hvi_analysis::ParticleView;
+
 use super::{OutputError, write_atomic};
-use crate::ParticleView;
 
 /// What one frame holds.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -289,8 +290,8 @@ impl ParaviewSeries {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::test_support::Particles;
     use crate::output::test_dir;
+    use crate::output::test_support::Particles;
 
     /// Checks that tags nest properly; returns the opening tags in order.
     fn check_xml(text: &str) -> Vec<String> {

@@ -11,18 +11,19 @@
 //! continuation is bitwise the uninterrupted run.
 use std::path::Path;
 
+use hvi_analysis::Measurement;
+use hvi_analysis::metrics::debris::DebrisCloudMetrics;
+use hvi_analysis::metrics::sensitivity::SensitivityTable;
+use hvi_analysis::metrics::shock::ShockTracker;
+use hvi_analysis::metrics::wave::WaveTracker;
+use hvi_analysis::metrics::whipple::WhippleTracker;
 use hvi_case::LoadedCase;
 use hvi_protocol::checkpoint::{self, FILE_NAME, Header};
 use serde::{Deserialize, Serialize};
 
-use super::{Measurement, RunError};
+use super::RunError;
 use crate::Solver;
 use crate::gauges::GaugeRecorder;
-use crate::metrics::debris::DebrisCloudMetrics;
-use crate::metrics::sensitivity::SensitivityTable;
-use crate::metrics::shock::ShockTracker;
-use crate::metrics::wave::WaveTracker;
-use crate::metrics::whipple::WhippleTracker;
 use crate::output::{FileMark, HistoryRow, HistoryWriter, OutputError, ParaviewSeries};
 use crate::solver::SolverState;
 

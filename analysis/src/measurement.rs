@@ -2,17 +2,29 @@
 //! the measurement time (docs/reference.md, "Metric definitions"), the shock of a flyer
 //! plate, or the speed of an elastic wave. Shared by `sph-solver run` and the SPH
 //! participant of a coupled run, so both measure alike.
+//!
+//! A [`Measurement`] is built from the case and the particles at t = 0, fed views of
+//! the particles during the run ([`Measurement::at_frame`],
+//! [`Measurement::at_measure_time`], the trackers' `record`), and
+//! [`finished`](Measurement::finish) into a [`MetricsReport`]. It serialises, so a
+//! checkpoint carries the measurement so far.
 use std::collections::BTreeMap;
 
 use hvi_case::{Axis, DebrisCloudSettings, LoadedCase, MetricsSettings, Shape};
 
+use crate::ParticleView;
 use crate::metrics::debris::{DebrisCloudMetrics, PlateGeometry, debris_cloud, front_speed_km_s};
 use crate::metrics::sensitivity::{SensitivityTable, sensitivity};
 use crate::metrics::shock::ShockTracker;
 use crate::metrics::wave::WaveTracker;
 use crate::metrics::whipple::WhippleTracker;
-use crate::output::MetricsReport;
-use crate::{ParticleView, Solver, SphError};
+use crate::report::MetricsReport;
+
+/// A case whose `[metrics]` cannot be measured as written (a part it names is missing,
+/// a wave part has no pulse, a metric kind that particles do not measure).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct SetupError(pub String);
 
 /// Extent of a shape along an axis (min, max).
 fn axial_extent(shape: &Shape, axis: Axis) -> [f64; 2] {
@@ -57,14 +69,13 @@ fn shape_centre(shape: &Shape) -> [f64; 3] {
 /// velocities: the gap between the outermost particle layers (half a spacing beyond the
 /// particle centres) over the closing speed. Zero when they touch at t = 0.
 fn contact_time(
-    solver: &Solver,
+    p: &ParticleView,
     case: &LoadedCase,
     striker: usize,
     target: usize,
     axis: Axis,
 ) -> f64 {
     let k = axis.index();
-    let p = &solver.particles;
     let (mut front, mut face) = (f64::NEG_INFINITY, f64::INFINITY);
     for i in 0..p.len() {
         if p.part[i] as usize == striker {
@@ -95,25 +106,33 @@ fn symmetry_fraction(case: &LoadedCase, axis: Axis, centre: [f64; 3]) -> f64 {
 
 /// A measurement in progress.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-pub(crate) enum Measurement {
+pub enum Measurement {
+    /// The debris cloud and crater behind a plate (`debris_cloud`).
     Debris {
+        /// The case's metric settings.
         settings: DebrisCloudSettings,
+        /// The target plate.
         geometry: PlateGeometry,
+        /// The model's share of the full plane.
         fraction: f64,
         /// The measurement at the last ParaView frame before the measurement time.
         previous: Option<Box<DebrisCloudMetrics>>,
+        /// The cloud, crater and their sensitivity at the measurement time.
         at_measure: Option<Box<(DebrisCloudMetrics, SensitivityTable)>>,
     },
+    /// The shock of a flyer plate (`shock`).
     Shock(ShockTracker),
+    /// The speed of an elastic pulse (`wave_speed`).
     Wave(WaveTracker),
+    /// The holes and clouds of a Whipple shield (`whipple`).
     Whipple(Box<WhippleTracker>),
 }
 
-fn setup_error(case: &LoadedCase, message: impl Into<String>) -> SphError {
-    SphError::Setup(format!("case `{}`: {}", case.case.name, message.into()))
+fn setup_error(case: &LoadedCase, message: impl Into<String>) -> SetupError {
+    SetupError(format!("case `{}`: {}", case.case.name, message.into()))
 }
 
-fn part(case: &LoadedCase, name: &str) -> Result<usize, SphError> {
+fn part(case: &LoadedCase, name: &str) -> Result<usize, SetupError> {
     case.part_index(name)
         .ok_or_else(|| setup_error(case, format!("no part `{name}`")))
 }
@@ -122,7 +141,7 @@ fn part(case: &LoadedCase, name: &str) -> Result<usize, SphError> {
 /// plates' geometry from their SPH parts' shapes (faces, ρ·thickness, spacing), the
 /// impact speed and point from the projectile's, and the model's share of the plane.
 /// The coupler uses it too, to measure the holes with the FE material counted.
-pub fn whipple_tracker(case: &LoadedCase) -> Result<Option<WhippleTracker>, SphError> {
+pub fn whipple_tracker(case: &LoadedCase) -> Result<Option<WhippleTracker>, SetupError> {
     let c = &case.case;
     let MetricsSettings::Whipple(m) = &c.metrics else {
         return Ok(None);
@@ -155,8 +174,9 @@ pub fn whipple_tracker(case: &LoadedCase) -> Result<Option<WhippleTracker>, SphE
 
 impl Measurement {
     /// The measurement the case asks for, and the time of first contact (s) that the
-    /// measurement time counts from.
-    pub(crate) fn new(case: &LoadedCase, solver: &Solver) -> Result<(Self, f64), SphError> {
+    /// measurement time counts from. `particles` are the particles at t = 0 (their parts
+    /// and positions give the contact time of parts that start apart).
+    pub fn new(case: &LoadedCase, particles: &ParticleView) -> Result<(Self, f64), SetupError> {
         let c = &case.case;
         Ok(match &c.metrics {
             MetricsSettings::DebrisCloud(m) => {
@@ -178,7 +198,7 @@ impl Measurement {
                 let fraction = symmetry_fraction(case, m.axis, centre);
                 let contact = m
                     .contact_time
-                    .unwrap_or_else(|| contact_time(solver, case, pi, ti, m.axis));
+                    .unwrap_or_else(|| contact_time(particles, case, pi, ti, m.axis));
                 let measurement = Measurement::Debris {
                     settings: m.clone(),
                     geometry,
@@ -192,7 +212,7 @@ impl Measurement {
                 let tracker = whipple_tracker(case)?
                     .ok_or_else(|| setup_error(case, "the Whipple metrics found no tracker"))?;
                 let (pi, bi) = (part(case, &m.projectile)?, part(case, &m.bumper)?);
-                let contact = contact_time(solver, case, pi, bi, m.axis);
+                let contact = contact_time(particles, case, pi, bi, m.axis);
                 (Measurement::Whipple(Box::new(tracker)), contact)
             }
             MetricsSettings::Shock(m) => {
@@ -200,7 +220,7 @@ impl Measurement {
                 let extent = axial_extent(&c.parts[ti].shape, m.axis);
                 let contact = m
                     .contact_time
-                    .unwrap_or_else(|| contact_time(solver, case, fi, ti, m.axis));
+                    .unwrap_or_else(|| contact_time(particles, case, fi, ti, m.axis));
                 (
                     Measurement::Shock(ShockTracker::new(
                         m.axis,
@@ -246,7 +266,7 @@ impl Measurement {
     /// stands as restored: taken at `at` already. Otherwise it is to be taken at `at`,
     /// and one taken at another time is dropped. A measurement time that the checkpoint
     /// has passed without measuring there is an error.
-    pub(crate) fn resume(
+    pub fn resume(
         &mut self,
         taken_at: Option<f64>,
         at: f64,
@@ -271,7 +291,7 @@ impl Measurement {
 
     /// Debris: the cloud at a ParaView frame before the measurement time, kept for the
     /// dz/dt cross-check of the front speed. Whipple: the holes and clouds of the frame.
-    pub(crate) fn at_frame(&mut self, view: &ParticleView) {
+    pub fn at_frame(&mut self, view: &ParticleView) {
         if let Measurement::Whipple(t) = self {
             t.record(view);
         } else if let Measurement::Debris {
@@ -288,7 +308,7 @@ impl Measurement {
 
     /// Debris: the cloud, crater and their sensitivity at the measurement time.
     /// Whipple: its last frame.
-    pub(crate) fn at_measure_time(&mut self, view: &ParticleView) {
+    pub fn at_measure_time(&mut self, view: &ParticleView) {
         if let Measurement::Whipple(t) = self {
             t.record(view);
             t.measure_sensitivity(view);
@@ -308,7 +328,7 @@ impl Measurement {
     }
 
     /// The metrics measured, with their details added to `report`.
-    pub(crate) fn finish(&self, report: &mut MetricsReport) -> BTreeMap<String, f64> {
+    pub fn finish(&self, report: &mut MetricsReport) -> BTreeMap<String, f64> {
         let mut metrics = BTreeMap::new();
         match self {
             Measurement::Debris {

@@ -204,10 +204,30 @@ pub(crate) fn median(values: &mut [f64]) -> Option<f64> {
     })
 }
 
-/// Synthetic particle sets for the metrics tests, built on the solver's [`crate::Snapshot`].
+/// Synthetic particle sets for the tests: owned fields and their [`ParticleView`].
 #[cfg(test)]
 pub(crate) mod test_support {
-    pub use crate::Snapshot as Particles;
+    use crate::ParticleView;
+
+    /// An owned set of particles (the fields of a [`ParticleView`]).
+    #[derive(Clone, Debug, Default)]
+    pub struct Particles {
+        pub time: f64,
+        pub id: Vec<u32>,
+        pub part: Vec<u16>,
+        pub position: Vec<[f64; 3]>,
+        pub velocity: Vec<[f64; 3]>,
+        pub mass: Vec<f64>,
+        pub density: Vec<f64>,
+        pub smoothing_length: Vec<f64>,
+        pub pressure: Vec<f64>,
+        pub von_mises: Vec<f64>,
+        pub plastic_strain: Vec<f64>,
+        pub internal_energy: Vec<f64>,
+        pub temperature: Vec<f64>,
+        pub damage: Vec<f64>,
+        pub failed: Vec<bool>,
+    }
 
     impl Particles {
         /// Adds one particle with the given part, position, velocity, mass and h; the
@@ -227,6 +247,26 @@ pub(crate) mod test_support {
             self.temperature.push(293.0);
             self.damage.push(0.0);
             self.failed.push(false);
+        }
+
+        pub fn view(&self) -> ParticleView<'_> {
+            ParticleView {
+                time: self.time,
+                id: &self.id,
+                part: &self.part,
+                position: &self.position,
+                velocity: &self.velocity,
+                mass: &self.mass,
+                density: &self.density,
+                smoothing_length: &self.smoothing_length,
+                pressure: &self.pressure,
+                von_mises: &self.von_mises,
+                plastic_strain: &self.plastic_strain,
+                internal_energy: &self.internal_energy,
+                temperature: &self.temperature,
+                damage: &self.damage,
+                failed: &self.failed,
+            }
         }
     }
 }

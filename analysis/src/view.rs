@@ -1,5 +1,7 @@
 //! Read-only views of particle fields, handed to output writers and metrics so they do
-//! not depend on how the solver stores its state.
+//! not depend on how the solver stores its state. The SPH solver hands one out of each
+//! snapshot of its particles (`hvi_sph_solver::Snapshot::view`); the coupler builds
+//! one from a coupled run's frames, the FE material included.
 
 /// The fields of the active particles at one instant (structure of arrays; all slices
 /// have the same length).
@@ -38,10 +40,12 @@ pub struct ParticleView<'a> {
 }
 
 impl ParticleView<'_> {
+    /// Number of particles.
     pub fn len(&self) -> usize {
         self.mass.len()
     }
 
+    /// No particles.
     pub fn is_empty(&self) -> bool {
         self.mass.is_empty()
     }

@@ -1,4 +1,5 @@
-//! `metrics.json` (docs/reference.md, "metrics.json (schema)") and `report.md`.
+//! `metrics.json` (docs/reference.md, "metrics.json (schema)"), `report.md`, and the
+//! plain-text metrics table that a run prints ([`metrics_table`]).
 //!
 //! The schema's keys come first, in its order: `case`, `resolution`, `t_end_s`,
 //! `steps`, `wall_s`, `particles`, `elements`, `threads`, `transport`, `energy`,
@@ -13,15 +14,65 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::io;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{OutputError, write_atomic};
 use crate::metrics::{
     DebrisCloudMetrics, MassVelocityHistogram, SensitivityTable, ShockMetrics, WaveMetrics,
 };
-use crate::state::StageTimes;
+
+/// A report file that could not be written or read; always names the path.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The file could not be written, renamed or read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file concerned.
+        path: PathBuf,
+        /// What failed.
+        #[source]
+        source: io::Error,
+    },
+    /// The report could not be written or read as JSON.
+    #[error("{}: cannot serialise JSON: {source}", path.display())]
+    Json {
+        /// The file concerned.
+        path: PathBuf,
+        /// What failed.
+        #[source]
+        source: serde_json::Error,
+    },
+}
+
+impl ReportError {
+    fn io(path: &Path, source: io::Error) -> Self {
+        Self::Io {
+            path: path.to_owned(),
+            source,
+        }
+    }
+
+    /// The file concerned.
+    pub fn path(&self) -> &Path {
+        match self {
+            Self::Io { path, .. } | Self::Json { path, .. } => path,
+        }
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary sibling (`.NAME.tmp`) and a rename, so
+/// a reader never sees a half-written report.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, bytes).map_err(|e| ReportError::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| ReportError::io(path, e))
+}
 
 /// Energy balance over the run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -158,23 +209,6 @@ impl MetricsReport {
         }
     }
 
-    /// Adds where the SPH step's wall time went: the seconds of each stage
-    /// (`time_<stage>_s`), their shares of the stages' total (`time_share_<stage>`), and
-    /// the particle-steps they covered (`particle_steps`).
-    pub fn add_stage_times(&mut self, times: &StageTimes) {
-        let total = times.total().max(f64::MIN_POSITIVE);
-        for (stage, s) in [
-            ("neighbour_search", times.neighbour_search),
-            ("forces", times.forces),
-            ("stress_update", times.stress_update),
-            ("integration", times.integration),
-        ] {
-            self.add_diagnostic(format!("time_{stage}_s"), s);
-            self.add_diagnostic(format!("time_share_{stage}"), s / total);
-        }
-        self.add_diagnostic("particle_steps", times.particle_steps as f64);
-    }
-
     /// Takes the histogram, the symmetry fraction and the supporting numbers of a
     /// debris-cloud measurement (the metric values go through
     /// [`set_metrics`](Self::set_metrics)).
@@ -214,8 +248,8 @@ impl MetricsReport {
     }
 
     /// Writes `metrics.json` (through a temporary file and a rename).
-    pub fn write(&self, path: &Path) -> Result<(), OutputError> {
-        let mut json = self.to_json().map_err(|source| OutputError::Json {
+    pub fn write(&self, path: &Path) -> Result<(), ReportError> {
+        let mut json = self.to_json().map_err(|source| ReportError::Json {
             path: path.to_owned(),
             source,
         })?;
@@ -224,9 +258,9 @@ impl MetricsReport {
     }
 
     /// Reads a `metrics.json` back.
-    pub fn read(path: &Path) -> Result<Self, OutputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| OutputError::io(path, e))?;
-        serde_json::from_str(&text).map_err(|source| OutputError::Json {
+    pub fn read(path: &Path) -> Result<Self, ReportError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ReportError::io(path, e))?;
+        serde_json::from_str(&text).map_err(|source| ReportError::Json {
             path: path.to_owned(),
             source,
         })
@@ -426,16 +460,70 @@ pub fn write_report_md(
     path: &Path,
     report: &MetricsReport,
     plots: &[(String, String)],
-) -> Result<(), OutputError> {
+) -> Result<(), ReportError> {
     write_atomic(path, render_report_md(report, plots).as_bytes())
+}
+
+/// The metrics against the reference, as a plain-text table (what `coupler run` and
+/// `sph-solver run` print for an SPH case).
+pub fn metrics_table(report: &MetricsReport) -> String {
+    let mut s = format!(
+        "{} ({}): {} particles, {} steps, {:.1} s wall, energy error {:+.3} %\n",
+        report.case,
+        if report.resolution.is_empty() {
+            "as written"
+        } else {
+            &report.resolution
+        },
+        report.particles,
+        report.steps,
+        report.wall_s,
+        100.0 * report.energy.relative_error
+    );
+    s.push_str(&format!(
+        "{:<40} {:>12} {:>12} {:>9}\n",
+        "metric", "value", "reference", "error %"
+    ));
+    for (name, value) in &report.metrics {
+        let reference = report
+            .reference
+            .get(name)
+            .map(|r| format!("{r:.4}"))
+            .unwrap_or_default();
+        let error = report
+            .error_pct
+            .get(name)
+            .map(|e| format!("{e:+.2}"))
+            .unwrap_or_default();
+        s.push_str(&format!(
+            "{name:<40} {value:>12.4} {reference:>12} {error:>9}\n"
+        ));
+    }
+    for name in &report.unavailable {
+        s.push_str(&format!("{name:<40} {:>12}\n", "unavailable"));
+    }
+    s
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::metrics::{ParameterSensitivity, SensitivityValues};
-    use crate::output::test_dir;
     use approx::assert_relative_eq;
+
+    /// A fresh, empty, unique folder under the system temporary folder.
+    fn test_dir(name: &str) -> PathBuf {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let d = std::env::temp_dir().join(format!(
+            "analysis-report-test-{}-{}-{name}",
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        ));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
 
     fn map(pairs: &[(&str, f64)]) -> BTreeMap<String, f64> {
         pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect()
@@ -570,28 +658,6 @@ mod tests {
         let v: serde_json::Value = serde_json::from_str(&r.to_json().unwrap()).unwrap();
         assert_eq!(v["diagnostics"]["shock_records_total"], 40.0);
         assert!(render_report_md(&r, &[]).starts_with("# flyer-plate\n"));
-    }
-
-    #[test]
-    fn stage_times_give_seconds_shares_that_sum_to_one_and_particle_steps() {
-        let mut r = MetricsReport::new("c", "r");
-        r.add_stage_times(&StageTimes {
-            neighbour_search: 1.0,
-            forces: 2.0,
-            stress_update: 0.5,
-            integration: 0.5,
-            particle_steps: 1200,
-        });
-        let d = &r.diagnostics;
-        assert_eq!(d["time_forces_s"], 2.0);
-        assert_eq!(d["time_share_forces"], 0.5);
-        assert_eq!(d["particle_steps"], 1200.0);
-        let shares: f64 = d
-            .iter()
-            .filter(|(k, _)| k.starts_with("time_share_"))
-            .map(|(_, v)| v)
-            .sum();
-        assert_eq!(shares, 1.0);
     }
 
     #[test]
