@@ -5,10 +5,11 @@ use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use hvi_case::LoadOptions;
+use hvi_cli::{CliError, ParticipantArgs, RunArgs};
 use hvi_coupler::coupled::run_coupled;
 use hvi_coupler::launch::{LaunchSpec, Player, build, players};
 use hvi_coupler::master::MasterOptions;
-use hvi_sph_solver::cli::{CliError, ParticipantArgs, RunArgs, run_sph};
+use hvi_sph_solver::commands::run_sph;
 
 /// `println!` that gives up quietly once standard output has closed (`coupler run … |
 /// head`): a run's record is its output folder, and a closed pipe must not end it with
@@ -373,7 +374,7 @@ fn run_coupled_case(
     let (p, s) = players(case).map_err(coupler_error)?;
     let options = MasterOptions {
         progress: !args.quiet,
-        stop: hvi_sph_solver::cli::stop_flag(),
+        stop: hvi_cli::stop_flag(),
         checkpoint: args.checkpoint_options()?,
     };
     if !args.quiet {

@@ -4,13 +4,14 @@
 //!   ([`Solver`]), [`guards`], [`gauges`], [`scene`], and [`state`] (balances, stage
 //!   times, the [`Snapshot`] whose view the metrics read).
 //! * Driving it: [`run`] (a case to its end, with checkpoints), [`participant`] (the
-//!   SPH side of a coupled run), [`cli`] (the command line of both).
+//!   SPH side of a coupled run), [`commands`] (both from the command line).
 //! * [`output`]: the run's own files, `history.csv`, the ParaView frames and
 //!   `gauges.csv`.
 //!
-//! What a run measures and reports (`metrics.json`, `report.md`) is `hvi_analysis`'s.
+//! What a run measures and reports (`metrics.json`, `report.md`) is `hvi_analysis`'s;
+//! the command-line options and exit codes are `hvi_cli`'s.
 
-pub mod cli;
+pub mod commands;
 pub mod forces;
 pub mod gauges;
 pub mod guards;

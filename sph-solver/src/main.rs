@@ -2,7 +2,8 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use hvi_sph_solver::cli::{CliError, ParticipantArgs, RunArgs, run_participant, run_sph};
+use hvi_cli::{CliError, ParticipantArgs, RunArgs};
+use hvi_sph_solver::commands::{run_participant, run_sph};
 
 #[derive(Debug, Parser)]
 #[command(

@@ -1,21 +1,21 @@
-//! Command-line front end shared by `sph-solver run` and `coupler run` for SPH cases,
-//! and `sph-solver participant`, which joins a coupled run.
+//! The command line that the hvi-cosim binaries share: the options of a run
+//! ([`RunArgs`], `coupler run` and `sph-solver run`) and of a participant process
+//! ([`ParticipantArgs`], `sph-solver participant` and `coupler mock`), the failed
+//! command and its exit code ([`CliError`]: 2 for bad input, 1 for a run that did not
+//! complete), and the [`stop_flag`] that Ctrl-C sets.
+//!
+//! The types live here, below the solvers and the coupler, because both the SPH
+//! solver's binary and the coupler parse them: the coupler runs SPH cases through the
+//! SPH solver's driver with the same options, and plays mock partners with the
+//! participant's. What drives a solver from these options stays with the solver
+//! (`hvi_sph_solver::commands`: `run_sph`, `run_participant`).
 
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
 
 use hvi_case::{CaseError, LoadOptions, LoadedCase};
 use hvi_protocol::checkpoint::CheckpointOptions;
-
-use hvi_analysis::MetricsReport;
-use hvi_analysis::report::metrics_table;
-
-use crate::SphParticipant;
-use crate::output::OutputError;
-use crate::participant::NAME;
-use crate::run::{RunError, RunOptions, run_case};
 
 /// Options of a run command.
 #[derive(Clone, Debug, clap::Args)]
@@ -53,19 +53,22 @@ pub struct RunArgs {
 /// A failed command: bad input (exit 2) or a run that did not complete (exit 1).
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
+    /// The case file could not be loaded (exit 2).
     #[error(transparent)]
     Case(#[from] CaseError),
-    #[error("{0}")]
-    Run(#[from] RunError),
+    /// Bad arguments, or input that the run refused, such as an unusable checkpoint
+    /// (exit 2; the message).
     #[error("{0}")]
     Usage(String),
-    /// Another solver's run failed (its message).
+    /// A run that did not complete (exit 1; the message).
     #[error("{0}")]
     Failed(String),
-    /// `sph-solver participant` failed at `step` (loading, building, serving).
+    /// A participant process failed at `step` (loading, building, serving).
     #[error("{step}: {message}")]
     Participant {
+        /// What it was doing.
         step: &'static str,
+        /// Why it failed, on one line.
         message: String,
         /// The case or the arguments were at fault (exit 2) rather than the run (exit 1).
         bad_input: bool,
@@ -73,19 +76,35 @@ pub enum CliError {
 }
 
 impl CliError {
+    /// The process exit code: 2 for bad input, 1 for a run that did not complete.
     pub fn exit_code(&self) -> u8 {
         match self {
-            CliError::Case(_)
-            | CliError::Usage(_)
-            | CliError::Run(RunError::Output(OutputError::Checkpoint(_))) => 2,
+            CliError::Case(_) | CliError::Usage(_) => 2,
             CliError::Participant { bad_input, .. } => 1 + u8::from(*bad_input),
-            CliError::Run(_) | CliError::Failed(_) => 1,
+            CliError::Failed(_) => 1,
+        }
+    }
+
+    /// The failure of a participant process at `step`, on one line (line breaks of the
+    /// message become `; `).
+    pub fn participant(step: &'static str, bad_input: bool, e: impl std::fmt::Display) -> Self {
+        let message = e
+            .to_string()
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect::<Vec<_>>()
+            .join("; ");
+        CliError::Participant {
+            step,
+            message,
+            bad_input,
         }
     }
 }
 
 /// Worker threads: `threads`, or every core.
-fn thread_count(threads: Option<usize>) -> Result<usize, CliError> {
+pub fn thread_count(threads: Option<usize>) -> Result<usize, CliError> {
     match threads {
         Some(0) => Err(CliError::Usage("--threads must be at least 1".into())),
         Some(n) => Ok(n),
@@ -117,6 +136,7 @@ impl RunArgs {
         })
     }
 
+    /// Worker threads: `--threads`, or every core.
     pub fn thread_count(&self) -> Result<usize, CliError> {
         thread_count(self.threads)
     }
@@ -165,56 +185,6 @@ pub struct ParticipantArgs {
     pub allow_unsafe: bool,
 }
 
-/// The failure of `sph-solver participant` at `step`, on one line (line breaks of the
-/// message become `; `).
-fn participant_error(step: &'static str, bad_input: bool, e: impl std::fmt::Display) -> CliError {
-    let message = e
-        .to_string()
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join("; ");
-    CliError::Participant {
-        step,
-        message,
-        bad_input,
-    }
-}
-
-/// Loads the case, builds the SPH participant and serves the coupler over shared
-/// memory until it finalises the run.
-pub fn run_participant(args: &ParticipantArgs) -> Result<(), CliError> {
-    let deadline = Duration::try_from_secs_f64(args.deadline_s)
-        .ok()
-        .filter(|d| !d.is_zero())
-        .ok_or_else(|| {
-            participant_error(
-                "arguments",
-                true,
-                format!(
-                    "--deadline-s must be a positive number of seconds, got {}",
-                    args.deadline_s
-                ),
-            )
-        })?;
-    let threads =
-        thread_count(args.threads).map_err(|e| participant_error("arguments", true, e))?;
-    let case = hvi_case::load_with(
-        &args.case,
-        args.resolution.as_deref(),
-        &args.set,
-        &LoadOptions {
-            allow_unsafe: args.allow_unsafe,
-        },
-    )
-    .map_err(|e| participant_error("loading the case", true, e))?;
-    let mut participant = SphParticipant::new(&case, threads, Some(args.out.clone()))
-        .map_err(|e| participant_error("building the SPH model", true, e))?;
-    hvi_protocol::shm::serve_over_shm(&mut participant, &args.connect, NAME, deadline)
-        .map_err(|e| participant_error("serving the coupler", false, e))
-}
-
 /// A flag that the first Ctrl-C (SIGINT) or SIGTERM sets, so the run stops cleanly at
 /// the next step; a second signal ends the process at once.
 pub fn stop_flag() -> Arc<AtomicBool> {
@@ -231,26 +201,37 @@ pub fn stop_flag() -> Arc<AtomicBool> {
     flag
 }
 
-/// Runs an SPH case from the command line and prints its metrics table.
-pub fn run_sph(args: &RunArgs, case: &LoadedCase) -> Result<MetricsReport, CliError> {
-    let out = args.out_dir(case);
-    let options = RunOptions {
-        out: out.clone(),
-        threads: args.thread_count()?,
-        quiet: args.quiet,
-        stop: stop_flag(),
-        checkpoint: args.checkpoint_options()?,
-    };
-    if !args.quiet {
-        eprintln!(
-            "running {} ({}), {} thread(s), output in {}",
-            case.case.name,
-            case.resolution.as_deref().unwrap_or("as written"),
-            options.threads,
-            out.display()
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_input_exits_2_and_a_failed_run_1() {
+        assert_eq!(CliError::Usage("bad".into()).exit_code(), 2);
+        assert_eq!(CliError::Failed("broke".into()).exit_code(), 1);
+        assert_eq!(
+            CliError::participant("loading the case", true, "x").exit_code(),
+            2
+        );
+        assert_eq!(
+            CliError::participant("serving the coupler", false, "x").exit_code(),
+            1
         );
     }
-    let report = run_case(case, &options)?;
-    print!("{}", metrics_table(&report));
-    Ok(report)
+
+    #[test]
+    fn a_participant_failure_is_one_line() {
+        let e = CliError::participant("building the SPH model", true, "first\n  second \n\nthird");
+        assert_eq!(
+            e.to_string(),
+            "building the SPH model: first; second; third"
+        );
+    }
+
+    #[test]
+    fn threads_are_at_least_one() {
+        assert!(matches!(thread_count(Some(0)), Err(CliError::Usage(_))));
+        assert_eq!(thread_count(Some(3)).unwrap(), 3);
+        assert!(thread_count(None).unwrap() >= 1);
+    }
 }
