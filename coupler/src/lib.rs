@@ -12,6 +12,7 @@ pub mod master;
 pub mod mock;
 pub mod output;
 pub mod partner;
+pub mod peer;
 pub mod plate_holes;
 pub mod pulse;
 pub mod report;

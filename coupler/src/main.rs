@@ -43,6 +43,27 @@ enum Transport {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Measure a debris-cloud case's metrics on a peer code's final particles (a LAMMPS
+    /// text dump) by this project's definitions, and print them against the case's
+    /// references (`scripts/peer-lammps.sh` runs the whole comparison).
+    PeerMetrics {
+        /// The case whose geometry, metric settings and references apply.
+        case: std::path::PathBuf,
+        /// The peer's dump: `write_dump all custom FILE id type mass x y z vx vy vz`.
+        dump: std::path::PathBuf,
+        /// Resolution preset of the case (its spacing gives each particle's h).
+        #[arg(long)]
+        resolution: Option<String>,
+        /// The case's part for each of the peer's atom types, in type order.
+        #[arg(long, value_delimiter = ',', default_value = "plate,projectile")]
+        parts: Vec<String>,
+        /// Time of the dump after first contact (s).
+        #[arg(long = "time-s", default_value_t = 16.0e-6)]
+        time_s: f64,
+        /// Also write the peer's metrics as JSON (`metrics.json`'s schema) to this file.
+        #[arg(long)]
+        json: Option<std::path::PathBuf>,
+    },
     /// Run a case and write its outputs.
     Run {
         #[command(flatten)]
@@ -599,6 +620,29 @@ fn bench(
     Ok(())
 }
 
+fn peer_metrics(
+    case: &std::path::Path,
+    resolution: Option<&str>,
+    dump: &std::path::Path,
+    parts: &[String],
+    time_s: f64,
+    json: Option<&std::path::Path>,
+) -> Result<(), CliError> {
+    use hvi_coupler::peer;
+    let usage = |e: peer::PeerError| CliError::Usage(e.to_string());
+    let loaded = hvi_case::load(case, resolution, &[])?;
+    let particles = peer::read_lammps_dump(dump).map_err(usage)?;
+    let report = peer::peer_metrics(&loaded, &particles, parts, time_s).map_err(usage)?;
+    if let Some(path) = json {
+        let text =
+            serde_json::to_string_pretty(&report).map_err(|e| CliError::Failed(e.to_string()))?;
+        std::fs::write(path, text)
+            .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))?;
+    }
+    say!("{}", hvi_analysis::report::metrics_table(&report));
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
@@ -629,6 +673,21 @@ fn main() -> ExitCode {
             allow_unsafe,
         } => check(case, resolution.as_deref(), set, *allow_unsafe),
         Command::Plots { dir, case } => plots(dir, case.as_deref()),
+        Command::PeerMetrics {
+            case,
+            dump,
+            resolution,
+            parts,
+            time_s,
+            json,
+        } => peer_metrics(
+            case,
+            resolution.as_deref(),
+            dump,
+            parts,
+            *time_s,
+            json.as_deref(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
