@@ -86,6 +86,8 @@ pub struct EnergyBalance {
 }
 
 impl EnergyBalance {
+    /// The balance from the total energies at the start and the end (J), with the relative
+    /// error (final − initial)/|initial|; ±∞ (serialised as null) for a change from 0.
     pub fn new(initial_j: f64, final_total_j: f64) -> Self {
         let diff = final_total_j - initial_j;
         let relative_error = if initial_j != 0.0 {
@@ -128,17 +130,23 @@ pub struct MetricsReport {
     pub resolution: String,
     /// Simulated end time (s).
     pub t_end_s: f64,
+    /// Time steps taken.
     pub steps: u64,
     /// Wall-clock seconds of the run.
     pub wall_s: f64,
+    /// SPH particles (0 for FE-only runs).
     pub particles: usize,
     /// FE elements (0 for SPH-only runs).
     pub elements: usize,
+    /// Worker threads of the run.
     pub threads: usize,
     /// `threads`, `shm`, or `none` for single-solver runs.
     pub transport: String,
+    /// Energy balance over the run.
     pub energy: EnergyBalance,
+    /// Measured metric values, in the unit their name ends with (`_mm`, `_km_s`, `_gpa`…).
     pub metrics: BTreeMap<String, f64>,
+    /// Reference (paper or exact) values of the same metrics, where there is one.
     pub reference: BTreeMap<String, f64>,
     /// Signed percent errors; derived by [`set_metrics`](Self::set_metrics).
     pub error_pct: BTreeMap<String, f64>,
@@ -157,8 +165,10 @@ pub struct MetricsReport {
     /// Supporting numbers by name (finite only).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub diagnostics: BTreeMap<String, f64>,
+    /// Each setting's effect on the debris and hole metrics when halved and doubled.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensitivity: Option<SensitivityTable>,
+    /// Debris mass over axial velocity (debris-cloud cases).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_velocity_histogram: Option<MassVelocityHistogram>,
 }

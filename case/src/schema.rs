@@ -79,7 +79,8 @@ pub struct TimeSettings {
     /// Interval between `history.csv` rows (s); 0 writes every step.
     #[serde(default)]
     pub history_interval: f64,
-    /// Measurement time (s) after first contact (see [`MetricsSettings::contact_time`]).
+    /// Measurement time (s) after first contact (see the `contact_time` of the
+    /// [`MetricsSettings`], e.g. [`ShockSettings::contact_time`]).
     pub measure: f64,
 }
 

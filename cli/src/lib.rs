@@ -22,10 +22,10 @@ use hvi_protocol::checkpoint::CheckpointOptions;
 pub struct RunArgs {
     /// Case file (TOML).
     pub case: PathBuf,
-    /// Output folder [default: runs/<case name>-<resolution>].
+    /// Output folder (default: `runs/<case name>-<resolution>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Resolution preset from the case's [resolutions] (default: the case's default_resolution).
+    /// Resolution preset from the case's `[resolutions]` (default: the case's default_resolution).
     #[arg(long)]
     pub resolution: Option<String>,
     /// Override a case value, e.g. --set sph.cfl=0.2 or --set parts.plate.spacing=2e-4 (repeatable).
@@ -168,7 +168,7 @@ pub struct ParticipantArgs {
     /// Output folder of the SPH side.
     #[arg(long)]
     pub out: PathBuf,
-    /// Resolution preset from the case's [resolutions] (default: the case's default_resolution).
+    /// Resolution preset from the case's `[resolutions]` (default: the case's default_resolution).
     #[arg(long)]
     pub resolution: Option<String>,
     /// Override a case value, e.g. --set sph.cfl=0.2 (repeatable).

@@ -20,8 +20,11 @@ use crate::partner::CouplerError;
 /// What a finished coupled run gives back.
 #[derive(Clone, Debug)]
 pub struct CoupledSummary {
+    /// What the master measured.
     pub run: CoupledRun,
+    /// Wall time of the run, the partners' launch and set-up included (s).
     pub wall_s: f64,
+    /// The run's `metrics.json`, as written.
     pub json: Value,
 }
 

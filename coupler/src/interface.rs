@@ -14,29 +14,45 @@ use crate::geometry::{FaceGrid, Projection, Vec3, area, dot, norm, project, shap
 /// Why an interface cannot be set up.
 #[derive(Debug, thiserror::Error)]
 pub enum InterfaceError {
+    /// A slave particle has no master face within the interface's tolerance.
     #[error(
         "interfaces[{interface}]: slave particle {id} at ({:.6}, {:.6}, {:.6}) m has no master face of `{segments}` within {tolerance:.3e} m (nearest {nearest})",
         position[0], position[1], position[2]
     )]
     NoMaster {
+        /// Index of the interface in the case's `interfaces`.
         interface: usize,
+        /// Id of the slave particle.
         id: u64,
+        /// Position of the slave particle (m).
         position: Vec3,
+        /// Name of the segment set the master faces come from.
         segments: String,
+        /// Largest distance from a slave to its master face (m).
         tolerance: f64,
+        /// Distance to the nearest face of the set, as text (`"… m away"`).
         nearest: String,
     },
+    /// The interface cannot be set up: `message` says why.
     #[error("interfaces[{interface}]: {message}")]
-    Invalid { interface: usize, message: String },
+    Invalid {
+        /// Index of the interface in the case's `interfaces`.
+        interface: usize,
+        /// What is wrong with it.
+        message: String,
+    },
 }
 
 /// A slave fixed to a face at parametric coordinates (ξ, η).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Attachment {
+    /// Index of the slave in the particle participant's candidate records.
     pub particle: usize,
     /// The face (index into its interface's faces).
     pub face: usize,
+    /// The face's four corner nodes (indices into the structure's interface nodes).
     pub nodes: [usize; 4],
+    /// Shape functions Nₐ(ξ, η) of the corners at the projection point (–, sum 1).
     pub weights: [f64; 4],
     /// Slave position minus its projection point at set-up (m), kept by the bonded tie.
     pub offset: Vec3,
@@ -45,10 +61,13 @@ pub struct Attachment {
 /// Face corners by node index.
 #[derive(Clone, Debug)]
 pub struct Faces {
+    /// Per face, its four corner nodes (indices into the structure's interface nodes),
+    /// counter-clockwise seen from outside.
     pub nodes: Vec<[usize; 4]>,
 }
 
 impl Faces {
+    /// The corner positions of face `f` (m), looked up in `positions` by node index.
     pub fn corners(&self, f: usize, positions: &[Vec3]) -> [Vec3; 4] {
         self.nodes[f].map(|n| positions[n])
     }
@@ -58,8 +77,11 @@ impl Faces {
 /// the segment set they came from (for messages).
 #[derive(Clone, Copy, Debug)]
 pub struct Masters<'a> {
+    /// Name of the segment set the faces come from.
     pub segments: &'a str,
+    /// The master faces.
     pub faces: &'a Faces,
+    /// Positions of the structure's interface nodes (m).
     pub node_positions: &'a [Vec3],
 }
 
@@ -144,6 +166,7 @@ pub fn attach(
 /// keeps the momentum exactly.
 #[derive(Clone, Debug)]
 pub struct Tied {
+    /// The tied slaves and where they attach.
     pub slaves: Vec<Attachment>,
     /// Per face of the interface: on the structure's surface now.
     pub on_surface: Vec<bool>,
@@ -266,11 +289,17 @@ fn spring(scale: f64, damping: f64, dt: f64, particle_mass: f64, face_mass: f64)
 /// Kinematics of both sides at tⁿ (positions) and t^{n−½} (velocities).
 #[derive(Clone, Copy, Debug)]
 pub struct State<'a> {
+    /// Particle positions at tⁿ (m).
     pub particle_position: &'a [Vec3],
+    /// Particle velocities at t^{n−½} (m/s).
     pub particle_velocity: &'a [Vec3],
+    /// Particle masses (kg).
     pub particle_mass: &'a [f64],
+    /// Interface node positions at tⁿ (m).
     pub node_position: &'a [Vec3],
+    /// Interface node velocities at t^{n−½} (m/s).
     pub node_velocity: &'a [Vec3],
+    /// Interface node masses (kg; 0 for a node of no live element).
     pub node_mass: &'a [f64],
 }
 
@@ -325,8 +354,13 @@ fn apply(s: &Attachment, f: Vec3, particle_force: &mut [Vec3], node_force: &mut 
 /// ½ k |d|² at that step, is booked as [`PenaltyStep::released`].
 #[derive(Clone, Debug)]
 pub struct Bonded {
+    /// The bonded slaves, each with its set-up offset from its projection point.
     pub slaves: Vec<Attachment>,
+    /// Penalty stiffness as a fraction of the step's stability limit (–):
+    /// k = scale · m* / dt² with m* the reduced mass of particle and face point, so
+    /// ω dt = √scale.
     pub stiffness_scale: f64,
+    /// Damping as a fraction of critical damping of each spring (–): c = 2ζ √(k m*).
     pub damping: f64,
     /// Per face of the interface: on the structure's surface now.
     pub on_surface: Vec<bool>,
@@ -335,6 +369,12 @@ pub struct Bonded {
 }
 
 impl Bonded {
+    /// Adds the bonded springs' forces at tⁿ: on each held slave f = −k d − c ḋ, with d
+    /// its position minus its anchor Σₐ Nₐ xₐ minus its set-up offset and ḋ the relative
+    /// velocity vₛ − Σₐ Nₐ vₐ, and −Nₐ f on the face's nodes (k and c from
+    /// `stiffness_scale` and `damping` at this step's dt). A slave whose face left the
+    /// surface is released instead and its spring's energy ½ k |d|² booked as
+    /// [`PenaltyStep::released`]. Returns what the springs did this step.
     pub fn add_forces(
         &mut self,
         dt: f64,
@@ -387,7 +427,7 @@ impl Bonded {
 ///
 /// The particle must lie over the face: its closest point is inside the face, or, where
 /// that point is on the face's edge, the particle is at most 45° off the normal
-/// ([`over_the_face`]). A particle beside a free edge, level with the face (the rim of a
+/// (`over_the_face`). A particle beside a free edge, level with the face (the rim of a
 /// crater whose elements eroded or turned into particles, the inner edge of an FE ring
 /// round an SPH zone), is within `thickness` of that edge. Its normal gap would read
 /// the full `thickness`, and the spring, stiff enough to stop a particle within the
@@ -427,13 +467,18 @@ impl Bonded {
 /// at a conversion, against 51 J of impact energy.
 #[derive(Clone, Debug)]
 pub struct Contact {
+    /// The particles (indices into the particle arrays) that may touch the faces.
     pub particles: Vec<usize>,
+    /// The structure's faces that take contact.
     pub faces: Faces,
     /// Per face: on the structure's surface now.
     pub on_surface: Vec<bool>,
     /// Particle half-extent (m): contact starts when the centre is this close.
     pub thickness: f64,
+    /// Penalty stiffness at engagement as a fraction of the step's stability limit (–):
+    /// k = scale · m* / dt², with m* the reduced mass of particle and face point.
     pub stiffness_scale: f64,
+    /// Damping as a fraction of critical damping of each spring (–): c = 2ζ √(k m*).
     pub damping: f64,
     /// The particles (indices into the particle arrays) that entered the contact layer
     /// from the outside of a face and have not left it since.
@@ -455,6 +500,12 @@ pub struct Engagement {
 }
 
 impl Contact {
+    /// Adds the contact forces at tⁿ: each particle within `thickness` of the outer side
+    /// of a live face it lies over is pushed along the face normal n by
+    /// max(0, −k (g − g₀) − c ġ), with g its gap to the contact layer (negative inside
+    /// it), g₀ its spring's unloaded gap and ġ = (vₚ − Σₐ Nₐ vₐ)·n, and the face's nodes
+    /// take −Nₐ times that force (see [`Contact`] for engagement, stiffness and
+    /// release). Returns what the springs did this step.
     pub fn add_forces(
         &mut self,
         dt: f64,

@@ -83,7 +83,7 @@ enum Command {
         timeout_s: f64,
     },
     /// Run time against error: run a case at several resolution presets (each as its
-    /// own `coupler run` into OUT/<resolution>/) and write OUT/bench.md and
+    /// own `coupler run` into `OUT/<resolution>/`) and write OUT/bench.md and
     /// OUT/bench.json (particles, elements, steps, wall time, each metric's error).
     Bench {
         /// Case file (TOML).

@@ -60,12 +60,19 @@ pub struct MasterOptions {
 /// keeps all of it but the wall-clock times.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct CoupledRun {
+    /// Coupled steps taken (in a restarted run, since t = 0).
     pub steps: u64,
+    /// Simulation time reached (s).
     pub time: f64,
+    /// Interface candidate particles the particles' partner sent at set-up.
     pub particles: usize,
+    /// Tied slave particles.
     pub slaves: usize,
+    /// Interface nodes of the structure.
     pub structure_nodes: usize,
+    /// Totals after the first step: the reference of the energy balance.
     pub initial: Option<Totals>,
+    /// Totals after the last step.
     pub last: Totals,
     /// Largest |E − E₀| over the run (J).
     pub max_energy_error: f64,
@@ -115,8 +122,11 @@ pub struct CoupledRun {
 /// The two partners' summaries after a step, and the interface's own energy.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Totals {
+    /// Time of the step's end (s).
     pub time: f64,
+    /// The particles' partner's summary.
     pub particles: Summary,
+    /// The structure's partner's summary.
     pub structure: Summary,
     /// Energy in the penalty springs plus what the interfaces spent so far: the
     /// dampers' dissipation, the springs released when their face went away, and the
@@ -131,6 +141,8 @@ impl Totals {
         e(&self.particles) + e(&self.structure) + self.interface
     }
 
+    /// Total momentum of both partners (kg m/s); the interface forces are equal and
+    /// opposite, so they leave it unchanged.
     pub fn momentum(&self) -> Vec3 {
         std::array::from_fn(|k| self.particles.momentum[k] + self.structure.momentum[k])
     }

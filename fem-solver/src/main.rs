@@ -25,7 +25,7 @@ enum Command {
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
-        /// Resolution preset from the case's [resolutions].
+        /// Resolution preset from the case's `[resolutions]`.
         #[arg(long)]
         resolution: Option<String>,
         /// Override a case value: --set key.path=value (repeatable).

@@ -29,7 +29,9 @@ use crate::solver::FemSolver;
 /// Metric values and their references, by metric name.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MetricValues {
+    /// Measured values, in the unit their name ends with (`_m_s`, `_gpa`, `_mm`, `_pct`).
     pub metrics: BTreeMap<String, f64>,
+    /// Exact or experimental reference values of the same metrics, where there is one.
     pub reference: BTreeMap<String, f64>,
 }
 
@@ -50,8 +52,12 @@ impl MetricValues {
 /// Collects what a metric needs while the run goes on.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub enum Recorder {
+    /// The `gauge_wave` metric: axial-velocity peaks at two gauges.
     Wave(WaveRecorder),
+    /// The `shock` and `interface_shock` metrics: shock front and pressure plateau along
+    /// the axis.
     Shock(ShockRecorder),
+    /// The `taylor_bar` metric: final length and footprint, measured at the end.
     Taylor(TaylorRecorder),
 }
 

@@ -243,7 +243,7 @@ impl FemSolver {
     }
 
     /// Returns to `c`, a checkpoint of this model. The nodal masses follow from its
-    /// converted elements ([`node_mass`](Self::node_mass)).
+    /// converted elements (`node_mass`).
     pub fn restore(&mut self, c: &FemCheckpoint) {
         self.x.clone_from(&c.x);
         self.v.clone_from(&c.v);

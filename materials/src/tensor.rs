@@ -124,7 +124,7 @@ pub fn largest_eigenvalue(s: &Sym3) -> f64 {
 /// The eigenvalue that lies apart from the other two (λ₁ for θ ≤ π/6 in
 /// [`largest_eigenvalue`]'s Lode form, λ₃ above) comes from the trigonometric solution,
 /// where it is accurate to the rounding of the largest component, and its eigenvector
-/// from the cross products of the rows of `s − λI` ([`eigenvector`]). The other two are
+/// from the cross products of the rows of `s − λI` (`eigenvector`). The other two are
 /// those of the 2 × 2 restriction of `s` to the plane normal to it, by one Jacobi
 /// rotation: the trigonometric solution alone would split a repeated pair by about
 /// √ε times the spread, and this way a repeated pair stays repeated to rounding.

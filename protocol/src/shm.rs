@@ -14,7 +14,7 @@
 //! two; a partner that stops reading turns into an error, never into a lost message.
 //!
 //! Shared memory gives no end-of-file when a partner dies, so every wait asks at least
-//! every [`LIVENESS_POLL`] whether the partner still lives: the coupler through its
+//! every `LIVENESS_POLL` (20 ms) whether the partner still lives: the coupler through its
 //! child process handle, a participant by its parent process id, and both ends through
 //! the partner's iceoryx2 node (its file lock goes when its process goes).
 //!
@@ -449,7 +449,7 @@ impl ShmChannel {
     /// Coupler end for participant `participant` (a short name like `sph-solver`):
     /// creates the services, then waits up to `connect_deadline` until the participant
     /// has connected. `liveness` is asked during every wait (at least every
-    /// [`LIVENESS_POLL`]) and returns Some(reason) once the participant is known dead,
+    /// `LIVENESS_POLL`) and returns Some(reason) once the participant is known dead,
     /// e.g. a closure over its `std::process::Child` calling `try_wait`, which also
     /// reaps it; a dead participant gives [`TransportError::PartnerGone`] at once.
     pub fn master(
@@ -680,7 +680,7 @@ impl Channel for ShmChannel {
 
     /// Copies `message` into shared memory unchanged (header included, whatever its
     /// protocol version) and wakes the partner. The sample must reach exactly the one
-    /// subscriber; a full buffer is retried for [`SEND_PATIENCE`], never overwritten.
+    /// subscriber; a full buffer is retried for `SEND_PATIENCE` (1 s), never overwritten.
     fn send(&mut self, message: Message) -> Result<(), TransportError> {
         let count = message.records.len();
         let sample = match self.publisher.loan_slice_uninit(count) {

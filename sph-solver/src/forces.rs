@@ -95,10 +95,14 @@ pub struct ForceRates {
 /// Constants of the pair loops.
 #[derive(Clone, Copy, Debug)]
 pub struct PairConstants {
+    /// Linear artificial-viscosity coefficient α (–) of Πᵢⱼ = (−α c̄ μᵢⱼ + β μᵢⱼ²)/ρ̄
+    /// (Monaghan 1992).
     pub viscosity_alpha: f64,
+    /// Quadratic artificial-viscosity coefficient β of Πᵢⱼ (–).
     pub viscosity_beta: f64,
     /// Artificial-stress exponent n; the term is skipped when `artificial_stress_on` is false.
     pub artificial_stress_exponent: f64,
+    /// Whether the artificial stress is on (its coefficient ε is non-zero).
     pub artificial_stress_on: bool,
     /// Kernel shape at the reference spacing, `K::shape(1/h_factor)`.
     pub reference_shape: f64,

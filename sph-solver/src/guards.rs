@@ -1,6 +1,6 @@
 //! Stability guards of the SPH solver (limits and defaults in [`hvi_case::guards`]).
 //!
-//! After every kick and drift [`Guards::check_state`] looks, particle by particle, for a
+//! After every kick and drift `Guards::check_state` looks, particle by particle, for a
 //! position, velocity, density or internal energy that is not finite, a density below
 //! `density_min` · ρ0 or above `density_max` · ρ0, a speed above `speed_factor` ·
 //! (v_max + c_max) of the first step and more than `max_neighbours` neighbours, and then
@@ -8,7 +8,7 @@
 //! `energy_growth` of its first-step value while no external force or prescribed
 //! velocity acts (the solver does not know the work of coupling loads, so the energy
 //! guard stays off from the first step that has any). Before each step
-//! [`Guards::check_dt`] compares the stable step with `dt_floor` times the first one.
+//! `Guards::check_dt` compares the stable step with `dt_floor` times the first one.
 //!
 //! The references (first stable step, first total energy, speed bound) are taken at the
 //! first step the solver takes and kept for the rest of the run, restores included.
@@ -73,6 +73,7 @@ fn norm(v: &[f64; 3]) -> f64 {
 }
 
 impl Guards {
+    /// Guards with `settings` as their limits and no first-step references yet.
     pub fn new(settings: GuardSettings) -> Self {
         Self {
             settings,

@@ -32,6 +32,7 @@ pub use state::{Energies, Removed, Snapshot, StageTimes, StepInfo};
 /// Errors of the SPH solver.
 #[derive(Debug, thiserror::Error)]
 pub enum SphError {
+    /// The case or state cannot be set up: the message names the key, part or particle.
     #[error("{0}")]
     Setup(String),
     /// A stability guard tripped (see [`guards`]).

@@ -52,14 +52,18 @@ impl NeighbourData {
 pub struct Entries {
     /// x, y, z, h.
     pub position: Vec<[f64; 4]>,
+    /// Packed per-entry data the pair passes read (velocity, density, stress terms…).
     pub data: Vec<NeighbourData>,
+    /// Whether the entry takes part in the search (false for deactivated particles).
     pub included: Vec<bool>,
+    /// Number of real entries (the solver's particles); ghosts follow them.
     pub n_real: usize,
     /// For ghost `n_real + g`: the entry it mirrors and the axis of the mirror.
     pub ghost_source: Vec<(u32, u8)>,
 }
 
 impl Entries {
+    /// Empties every array, keeping their capacity for the next step.
     pub fn clear(&mut self) {
         self.position.clear();
         self.data.clear();
@@ -138,7 +142,9 @@ pub struct NeighbourGrid {
     pub entry_cell: Vec<u32>,
     /// Entry index of each sorted slot.
     pub sorted_entry: Vec<u32>,
+    /// Position and smoothing length (x, y, z, h; m) of each sorted slot.
     pub sorted_position: Vec<[f64; 4]>,
+    /// Packed neighbour data of each sorted slot.
     pub sorted_data: Vec<NeighbourData>,
     /// Next free slot per cell during the counting sort (kept to avoid a per-step allocation).
     fill: Vec<u32>,
@@ -385,6 +391,8 @@ impl NeighbourGrid {
         &self.sorted_entry
     }
 
+    /// Edge of the grid's cubic cells (m): at least the `cell` asked for, grown where the
+    /// bounding box would otherwise hold too many cells per entry.
     pub fn cell_size(&self) -> f64 {
         self.cell_size
     }
@@ -439,9 +447,11 @@ fn dilate_line(
 /// order, so every particle's sums are added in the same order on any number of threads.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
+    /// Row starts: the neighbours of real entry i are `slots[offsets[i]..offsets[i + 1]]`.
     pub offsets: Vec<u32>,
     /// `offsets[i]..mutual_end[i]` are the mutual pairs of row i.
     pub mutual_end: Vec<u32>,
+    /// Neighbour slots into the grid's sorted arrays, row after row.
     pub slots: Vec<u32>,
     /// Particles per block; 0 for [`PAIR_BLOCK`].
     block: usize,

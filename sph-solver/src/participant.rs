@@ -26,10 +26,11 @@
 //! mass, momentum and kinetic energy are not in it.
 //!
 //! `checkpoint(dir)` writes `dir/checkpoint.bin` (solver `sph-participant` in the
-//! header): the solver state ([`SolverState`], with the guards' references), the slaves,
-//! the candidates' last positions, the output schedule, and the marks of `history.csv`
-//! and `gauges.csv` and the frame list. `restore(dir)` reads it back (refusing a file of
-//! another case or solver), and continues the outputs from those marks.
+//! header): the solver state ([`crate::SolverState`], with the guards' references), the
+//! slaves, the candidates' last positions, the output schedule, and the marks of
+//! `history.csv` and `gauges.csv` and the frame list. `restore(dir)` reads it back
+//! (refusing a file of another case or solver), and continues the outputs from those
+//! marks.
 //!
 //! A case whose `[metrics]` are a `debris_cloud` or a `whipple` is measured here as in
 //! `sph-solver run` (the debris, craters and holes are SPH material): at the first step

@@ -46,10 +46,12 @@ pub struct Particles {
 }
 
 impl Particles {
+    /// Number of particles, active or not.
     pub fn len(&self) -> usize {
         self.id.len()
     }
 
+    /// No particles.
     pub fn is_empty(&self) -> bool {
         self.id.is_empty()
     }
@@ -111,6 +113,7 @@ impl Particles {
 /// Lattice points and the volume each one represents, for one part.
 #[derive(Clone, Debug)]
 pub struct Lattice {
+    /// Lattice points (particle positions, m).
     pub points: Vec<[f64; 3]>,
     /// Volume per particle (m³): the exact (clipped) shape volume over the count where it
     /// is known, the lattice cell volume otherwise.

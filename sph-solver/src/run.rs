@@ -44,12 +44,20 @@ pub struct RunOptions {
 /// Why a run did not complete.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
+    /// The solver failed (set-up or a stability guard).
     #[error(transparent)]
     Solver(#[from] SphError),
+    /// An output file could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// The stop flag (Ctrl-C) was set: the run stopped at `step`, time `time`.
     #[error("interrupted at step {step}, t = {time:.6e} s")]
-    Interrupted { step: u64, time: f64 },
+    Interrupted {
+        /// Steps completed.
+        step: u64,
+        /// Simulation time reached (s).
+        time: f64,
+    },
 }
 
 struct Progress {

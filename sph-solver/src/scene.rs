@@ -7,12 +7,15 @@ use crate::particles::fill_shape;
 /// One part as it will be built.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PartSummary {
+    /// Part name (the case's `[[parts]]`).
     pub name: String,
+    /// Material name (a key of the case's `[materials]`).
     pub material: String,
     /// Shape kind (`sphere`, `box`, `cylinder`).
     pub shape: &'static str,
     /// Particle spacing (m).
     pub spacing: f64,
+    /// Particles the part's lattice fills its shape with.
     pub particles: usize,
     /// Mass in the model (kg).
     pub mass: f64,
@@ -23,11 +26,14 @@ pub struct PartSummary {
 /// The scene of an SPH case with rough cost estimates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneSummary {
+    /// Every part, in the case's order.
     pub parts: Vec<PartSummary>,
+    /// Particles of all parts.
     pub particles: usize,
     /// Estimated time step (s): cfl · h0 / ((c_L + v_max)(1 + 1.2 α) + 1.2 β v_max), with
     /// c_L the longitudinal wave speed at rest; shocks raise c, so the real step is smaller.
     pub estimated_dt: f64,
+    /// Estimated step count, ⌈t_end / `estimated_dt`⌉ (0 when no step can be estimated).
     pub estimated_steps: u64,
     /// Estimated peak memory (bytes): about 1.2 kB per particle for the fields, the
     /// packed neighbour data and a neighbour list of ~60, plus symmetry ghosts.

@@ -15,7 +15,7 @@
 //! update second order and the scheme stable up to the usual Courant limit.
 //!
 //! A coupled run adds prescribed particles and external forces to step 5 and keeps
-//! checkpoints of the state ([`coupling`]).
+//! checkpoints of the state (the `coupling` module).
 
 mod coupling;
 mod work;
@@ -46,9 +46,13 @@ pub use coupling::{Adopted, SolverState};
 /// An SPH model and its explicit integrator.
 #[derive(Debug)]
 pub struct Solver {
+    /// The particles, one array per field.
     pub particles: Particles,
+    /// The materials, indexed by [`Particles::material`].
     pub materials: Vec<Material>,
+    /// Material names (the case's `[materials]` keys), indexed as `materials`.
     pub material_names: Vec<String>,
+    /// Part names (the case's `[[parts]]`), indexed by [`Particles::part`].
     pub part_names: Vec<String>,
     settings: SphSettings,
     symmetry: Vec<SymmetryPlane>,
@@ -274,18 +278,22 @@ impl Solver {
         Ok(solver)
     }
 
+    /// Simulation time tⁿ (s).
     pub fn time(&self) -> f64 {
         self.time
     }
 
+    /// Steps taken since t = 0 (a restored [`SolverState`] keeps its count).
     pub fn step_count(&self) -> u64 {
         self.step
     }
 
+    /// Worker threads of the solver's pool.
     pub fn threads(&self) -> usize {
         self.threads
     }
 
+    /// The SPH settings the solver runs with (the case's `[sph]`).
     pub fn settings(&self) -> &SphSettings {
         &self.settings
     }
@@ -333,10 +341,12 @@ impl Solver {
         }
     }
 
+    /// Mass, momentum and energy carried away by deactivated particles so far.
     pub fn removed(&self) -> &Removed {
         &self.removed
     }
 
+    /// Particles still active (prescribed ones included).
     pub fn active_count(&self) -> usize {
         self.particles.active.iter().filter(|&&a| a).count()
     }
@@ -631,7 +641,7 @@ impl Solver {
     }
 
     /// Largest stable step from the prepared rates: the smallest
-    /// [particle step](Self::particle_dt), growth limited to 10 % per step.
+    /// particle step (`particle_dt`), growth limited to 10 % per step.
     pub fn stable_dt(&self) -> f64 {
         let p = &self.particles;
         let dt = self.pool.install(|| {

@@ -6,10 +6,15 @@ use hvi_analysis::{MetricsReport, ParticleView};
 /// Mass, momentum and energy carried away by deactivated particles.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Removed {
+    /// Particles deactivated (left the deactivation box).
     pub count: usize,
+    /// Their mass (kg).
     pub mass: f64,
+    /// Their momentum Σ m v at deactivation (kg m/s).
     pub momentum: [f64; 3],
+    /// Their kinetic energy Σ ½ m |v|² at deactivation (J).
     pub kinetic: f64,
+    /// Their internal energy Σ m e at deactivation (J).
     pub internal: f64,
 }
 
@@ -18,6 +23,7 @@ pub struct Removed {
 /// their mass, momentum and kinetic energy are the structure's that carries them.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energies {
+    /// Simulation time of the balances (s).
     pub time: f64,
     /// Kinetic energy of the free active particles: ½ m |v̄ⁿ|² with v̄ⁿ the mean of the
     /// step's two half-step velocities, or ½ m |v^{n+½}|² under the compatible energy
@@ -36,6 +42,7 @@ pub struct Energies {
 }
 
 impl Energies {
+    /// Total energy: kinetic + internal + removed (J).
     pub fn total(&self) -> f64 {
         self.kinetic + self.internal + self.removed
     }
@@ -60,6 +67,7 @@ pub struct StageTimes {
 }
 
 impl StageTimes {
+    /// Wall time of all four stages (s).
     pub fn total(&self) -> f64 {
         self.neighbour_search + self.forces + self.stress_update + self.integration
     }
@@ -85,6 +93,7 @@ impl StageTimes {
 /// What one step did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepInfo {
+    /// The step's time step dt = t^{n+1} − tⁿ (s).
     pub dt: f64,
     /// Balances at the start of the step (time n, velocities at n).
     pub energies: Energies,
@@ -95,24 +104,40 @@ pub struct StepInfo {
 /// Owned copy of the active particles' fields, for outputs and metrics.
 #[derive(Clone, Debug, Default)]
 pub struct Snapshot {
+    /// Simulation time of the copy (s).
     pub time: f64,
+    /// Stable particle id (creation index).
     pub id: Vec<u32>,
+    /// Part index into the case's `parts`.
     pub part: Vec<u16>,
+    /// Position (m).
     pub position: Vec<[f64; 3]>,
+    /// Velocity (m/s).
     pub velocity: Vec<[f64; 3]>,
+    /// Mass (kg).
     pub mass: Vec<f64>,
+    /// Density (kg/m³).
     pub density: Vec<f64>,
+    /// Smoothing length h (m).
     pub smoothing_length: Vec<f64>,
+    /// Pressure (Pa).
     pub pressure: Vec<f64>,
+    /// Von Mises equivalent stress (Pa).
     pub von_mises: Vec<f64>,
+    /// Effective plastic strain (–).
     pub plastic_strain: Vec<f64>,
+    /// Specific internal energy (J/kg).
     pub internal_energy: Vec<f64>,
+    /// Temperature (K).
     pub temperature: Vec<f64>,
+    /// Ductile damage D (–; 1 = failed by damage).
     pub damage: Vec<f64>,
+    /// Spalled or failed by damage (no tension, no deviatoric stress).
     pub failed: Vec<bool>,
 }
 
 impl Snapshot {
+    /// Borrows the copy as the [`ParticleView`] the metrics and outputs read.
     pub fn view(&self) -> ParticleView<'_> {
         ParticleView {
             time: self.time,

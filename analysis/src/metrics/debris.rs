@@ -62,8 +62,11 @@ use crate::ParticleView;
 
 /// Metric names (docs/reference.md, metrics.json (schema)).
 pub const DEBRIS_CLOUD_LENGTH_MM: &str = "debris_cloud_length_mm";
+/// Metric name: mass-weighted mean axial velocity of the debris at the cloud front (km/s).
 pub const DEBRIS_CLOUD_FRONT_VELOCITY_KM_S: &str = "debris_cloud_front_velocity_km_s";
+/// Metric name: twice the radial mass quantile of the debris at `1 − tail_fraction` (mm).
 pub const DEBRIS_CLOUD_MAX_DIAMETER_MM: &str = "debris_cloud_max_diameter_mm";
+/// Metric name: share of the debris mass with axial velocity above 0.9 · v_impact (–).
 pub const MASS_FRACTION_ABOVE_90PCT_VELOCITY: &str = "mass_fraction_above_90pct_velocity";
 /// Full-model equivalent debris mass (g); a sanity figure, not in docs/reference.md.
 pub const DEBRIS_MASS_G: &str = "debris_mass_g";
@@ -212,13 +215,22 @@ pub struct DebrisCloudMetrics {
     pub debris_mass_kg: f64,
     /// Cloud front z_front (m, absolute axial coordinate).
     pub z_front_m: Option<f64>,
+    /// Cloud length z_front − rear face (mm); `None` without debris.
     pub cloud_length_mm: Option<f64>,
+    /// Mass-weighted mean axial velocity of the debris within their own smoothing length
+    /// of z_front (km/s); `None` without debris.
     pub front_velocity_km_s: Option<f64>,
     /// Particles averaged for the front velocity.
     pub front_samples: usize,
+    /// Cloud diameter, twice the radial mass quantile at `1 − tail_fraction` about the
+    /// impact axis (mm); `None` without debris.
     pub max_diameter_mm: Option<f64>,
+    /// Crater / hole of the plate (all parts in its slab).
     pub crater: CraterMetrics,
+    /// Share of the debris mass with axial velocity above 0.9 · v_impact (–); `None`
+    /// without debris.
     pub mass_fraction_above_90pct_velocity: Option<f64>,
+    /// Full-model debris mass over axial velocity.
     pub histogram: MassVelocityHistogram,
     /// The model's share of the full plane (1 full, 0.25 quarter).
     pub symmetry_fraction: f64,

@@ -3,8 +3,8 @@
 //!
 //! - [`debris`]: debris-cloud length, front velocity, maximum diameter, crater/hole
 //!   diameters, mass–velocity distribution.
-//! - [`sensitivity`]: those metrics and the Whipple holes under their settings halved
-//!   and doubled.
+//! - [`sensitivity`](mod@sensitivity): those metrics and the Whipple holes under their
+//!   settings halved and doubled.
 //! - [`shock`]: plateau pressure and shock speed of the symmetric flyer-plate problem.
 //! - [`wave`]: speed and amplitude of a low-amplitude pulse along a bar.
 //! - [`whipple`]: bumper and rear-wall holes, primary and secondary clouds of a Whipple
@@ -40,15 +40,25 @@ pub enum MetricsError {
     /// Too few recorded instants qualified for a fit.
     #[error("{what}: {got} usable record(s) of {total}, at least {needed} needed ({hint})")]
     TooFewRecords {
+        /// The metric or fit that needs the records.
         what: &'static str,
+        /// Records the fit needs at least.
         needed: usize,
+        /// Records that qualified.
         got: usize,
+        /// Records taken in all.
         total: usize,
+        /// How to record so that more records qualify.
         hint: &'static str,
     },
     /// An argument that cannot describe the problem (non-positive spacing, empty extent…).
     #[error("invalid {name}: {message}")]
-    InvalidArgument { name: &'static str, message: String },
+    InvalidArgument {
+        /// The argument.
+        name: &'static str,
+        /// Why it cannot be used.
+        message: String,
+    },
 }
 
 /// `x > 0` and finite (false for NaN).

@@ -15,8 +15,11 @@ use crate::ParticleView;
 /// One metric under a halved, the baseline and a doubled setting.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SensitivityValues {
+    /// The metric with the setting halved (in the metric's unit); `None` when absent.
     pub halved: Option<f64>,
+    /// The metric with the setting as run; `None` when absent.
     pub baseline: Option<f64>,
+    /// The metric with the setting doubled; `None` when absent.
     pub doubled: Option<f64>,
 }
 
@@ -44,6 +47,7 @@ pub struct ParameterSensitivity {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct SensitivityTable {
+    /// Each setting's sensitivities, by setting name.
     pub parameters: BTreeMap<String, ParameterSensitivity>,
 }
 

@@ -31,7 +31,9 @@ use serde::{Deserialize, Serialize};
 use super::{MetricsError, is_positive, layer_profile, linear_fit, median};
 use crate::ParticleView;
 
+/// Metric name: mean plateau pressure over the fitted records (GPa).
 pub const SHOCK_PRESSURE_GPA: &str = "shock_pressure_gpa";
+/// Metric name: shock speed Us, the slope of the front position against time (km/s).
 pub const SHOCK_SPEED_KM_S: &str = "shock_speed_km_s";
 /// Plateau particle velocity (km/s); up = v/2 for the symmetric impact.
 pub const SHOCK_PARTICLE_VELOCITY_KM_S: &str = "shock_particle_velocity_km_s";
@@ -42,6 +44,7 @@ pub const FIT_WINDOW: [f64; 2] = [0.2, 0.8];
 /// One recorded instant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ShockRecord {
+    /// Simulation time of the record (s).
     pub time_s: f64,
     /// Half-plateau crossing (m, absolute axial coordinate).
     pub front_m: Option<f64>,
@@ -54,12 +57,15 @@ pub struct ShockRecord {
 /// Result of [`ShockTracker::finish`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ShockMetrics {
+    /// Mean plateau pressure over the records in the fit window (GPa).
     pub shock_pressure_gpa: f64,
+    /// Shock speed Us, the least-squares slope of the front position against time (km/s).
     pub shock_speed_km_s: f64,
     /// Mean plateau particle velocity (km/s), `None` if no plateau layer had one.
     pub particle_velocity_km_s: Option<f64>,
     /// Records in the fit window / all records.
     pub records_used: usize,
+    /// All records taken.
     pub records_total: usize,
     /// RMS residual of the front-position fit (m).
     pub fit_rms_m: f64,

@@ -25,12 +25,15 @@ use serde::{Deserialize, Serialize};
 use super::{Layer, MetricsError, is_positive, layer_profile, linear_fit};
 use crate::ParticleView;
 
+/// Metric name: speed of the +axis pulse, the slope of its peak position (m/s).
 pub const WAVE_SPEED_M_S: &str = "wave_speed_m_s";
+/// Metric name: peak velocity at the last record used over that at the first (–).
 pub const PULSE_AMPLITUDE_RATIO: &str = "pulse_amplitude_ratio";
 
 /// One recorded instant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WaveRecord {
+    /// Simulation time of the record (s).
     pub time_s: f64,
     /// Interpolated peak position (m, absolute axial coordinate).
     pub peak_m: Option<f64>,
@@ -41,13 +44,17 @@ pub struct WaveRecord {
 /// Result of [`WaveTracker::finish`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WaveMetrics {
+    /// Pulse speed, the least-squares slope of the peak position against time (m/s).
     pub wave_speed_m_s: f64,
     /// Peak velocity at the first and the last record used (m/s).
     pub first_amplitude_m_s: f64,
+    /// Peak velocity at the last record used (m/s).
     pub last_amplitude_m_s: f64,
     /// last / first.
     pub pulse_amplitude_ratio: f64,
+    /// Records kept for the fit (peak clear of the ends and of the initial centre).
     pub records_used: usize,
+    /// All records taken.
     pub records_total: usize,
     /// RMS residual of the peak-position fit (m).
     pub fit_rms_m: f64,

@@ -56,11 +56,14 @@ use crate::ParticleView;
 /// The state of one plate's hole at a frame.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct HoleSample {
+    /// Frame time (s).
     pub time_s: f64,
+    /// The bumper's hole in its original slab.
     pub bumper: CraterMetrics,
     /// The bumper's clear opening (no slab): its lip bends downrange out of the slab.
     #[serde(default)]
     pub bumper_projected: CraterMetrics,
+    /// The rear wall's hole in its original slab.
     pub rear_wall: CraterMetrics,
     /// The rear wall's clear opening (no slab).
     #[serde(default)]
@@ -70,8 +73,12 @@ pub struct HoleSample {
 /// The primary cloud at the frame that measured it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PrimaryCloud {
+    /// Frame time (s).
     pub time_s: f64,
+    /// Mass of the cloud between the bumper's rear face and the rear wall's front face (kg,
+    /// model, not scaled by the symmetry fraction).
     pub mass_kg: f64,
+    /// Share of that mass with axial velocity above 0.9 of the impact speed (–).
     pub fast_fraction: Option<f64>,
     /// Front of the projectile's material minus the bumper's (m).
     pub projectile_lead_m: Option<f64>,
@@ -121,6 +128,9 @@ fn fast_share(samples: &[(f64, f64)], limit: f64) -> Option<f64> {
 }
 
 impl WhippleTracker {
+    /// A tracker with no frames yet, for the plates `bumper` and `rear_wall`, the part
+    /// indices of projectile, bumper and rear wall, and the model's share of the full plane
+    /// (1 full, 0.25 quarter).
     pub fn new(
         settings: WhippleSettings,
         bumper: PlateGeometry,
@@ -297,6 +307,8 @@ impl WhippleTracker {
         &self.holes
     }
 
+    /// The primary cloud at the last frame before its front reached the rear wall;
+    /// `None` before any frame had one.
     pub fn primary(&self) -> Option<&PrimaryCloud> {
         self.primary.as_ref()
     }

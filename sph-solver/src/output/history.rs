@@ -52,7 +52,9 @@ pub struct HistoryRow {
     pub total_j: f64,
     /// Momentum of the active particles plus removed momentum (kg m/s).
     pub momentum_x: f64,
+    /// y component of the momentum, as `momentum_x` (kg m/s).
     pub momentum_y: f64,
+    /// z component of the momentum, as `momentum_x` (kg m/s).
     pub momentum_z: f64,
     /// Active plus removed mass (kg).
     pub mass_kg: f64,

@@ -22,14 +22,24 @@ pub use vtk::{FrameSummary, ParaviewSeries, write_vtp};
 /// An output file that could not be written; always names the path.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
+    /// Reading or writing the file failed.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The I/O error.
         #[source]
         source: io::Error,
     },
+    /// The file cannot be written as asked (a bad column name, a row of the wrong width,
+    /// a finished writer): `message` says what.
     #[error("{}: {message}", path.display())]
-    Invalid { path: PathBuf, message: String },
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A checkpoint, or an output file to continue from one, is unusable.
     #[error(transparent)]
     Checkpoint(#[from] hvi_protocol::checkpoint::CheckpointError),

@@ -22,7 +22,9 @@ use super::{OutputError, write_atomic};
 /// What one frame holds.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FrameSummary {
+    /// The `.vtp` file written.
     pub path: PathBuf,
+    /// Points (particles) in the frame.
     pub points: usize,
     /// NaN or infinite values replaced by 0.
     pub nonfinite_values: usize,

@@ -105,17 +105,27 @@ pub struct SolverState {
 /// velocity v^{n−½}.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Adopted {
-    /// Part and material index.
+    /// Part index into the case's `parts`.
     pub part: u16,
+    /// Material index into [`crate::Solver::materials`].
     pub material: u16,
+    /// Position xⁿ (m).
     pub position: [f64; 3],
+    /// Velocity v^{n−½} (m/s).
     pub velocity: [f64; 3],
+    /// Mass (kg).
     pub mass: f64,
+    /// Density (kg/m³).
     pub density: f64,
+    /// Smoothing length h (m).
     pub smoothing_length: f64,
+    /// Specific internal energy (J/kg).
     pub internal_energy: f64,
+    /// Constitutive state: deviatoric stress, plastic strain, temperature, damage, failure.
     pub stress: hvi_materials::StressPoint,
+    /// Pressure (Pa).
     pub pressure: f64,
+    /// Longitudinal sound speed (m/s).
     pub sound_speed: f64,
 }
 
