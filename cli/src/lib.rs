@@ -10,6 +10,8 @@
 //! participant's. What drives a solver from these options stays with the solver
 //! (`hvi_sph_solver::commands`: `run_sph`, `run_participant`).
 
+pub mod progress;
+
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -19,12 +19,12 @@
 //!
 //! With [`MasterOptions::checkpoint`] the loop writes coupled checkpoints between
 //! steps, and given a [`Restart`] it continues from one (see [`crate::checkpoint`]).
-use std::io::IsTerminal;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use hvi_case::LoadedCase;
+use hvi_cli::progress::{Progress, ProgressMode};
 use hvi_protocol::Summary;
 use hvi_protocol::checkpoint::CheckpointOptions;
 use serde::{Deserialize, Serialize};
@@ -158,13 +158,12 @@ pub fn run(
     options: &MasterOptions,
     restart: Option<&Restart>,
 ) -> Result<CoupledRun, CouplerError> {
-    let start = Instant::now();
     let mut master = Master::handshake(loaded, particles, structure, output)?;
     if let Some(restart) = restart {
         master.restart(restart)?;
     }
     let mut checkpoints = master.checkpoints(options.checkpoint.every)?;
-    master.progress = Progress::new(options.progress, start, master.time);
+    master.progress = Progress::new(ProgressMode::for_run(!options.progress), master.time);
     while master.running() {
         if options.stop.load(Ordering::Relaxed) {
             return Err(CouplerError::Interrupted {
@@ -177,6 +176,7 @@ pub fn run(
         }
         master.step()?;
     }
+    master.progress.finish();
     master.finalise()
 }
 
@@ -229,38 +229,5 @@ impl Master<'_> {
     /// Whether the end time is still ahead.
     fn running(&self) -> bool {
         self.time < self.loaded.case.time.end * (1.0 - 1e-12)
-    }
-}
-
-/// The progress line on a terminal, at most once a second.
-struct Progress {
-    shown: bool,
-    /// When the run started, and the simulated time it started from (s).
-    start: Instant,
-    start_time: f64,
-    last: Instant,
-}
-
-impl Progress {
-    /// Progress for a run that started at `start` from `start_time`, `wanted` and
-    /// shown when stderr is a terminal.
-    fn new(wanted: bool, start: Instant, start_time: f64) -> Self {
-        Self {
-            shown: wanted && std::io::stderr().is_terminal(),
-            start,
-            start_time,
-            last: Instant::now(),
-        }
-    }
-
-    fn show(&mut self, time: f64, step: u64, dt: f64, t_end: f64) {
-        if self.shown && self.last.elapsed().as_secs_f64() > 1.0 {
-            self.last = Instant::now();
-            let wall = self.start.elapsed().as_secs_f64();
-            eprintln!(
-                "t = {time:.3e} s  step {step}  dt = {dt:.3e} s  wall {wall:.1} s  ETA {:.0} s",
-                wall * (t_end - time) / (time - self.start_time)
-            );
-        }
     }
 }

@@ -1,11 +1,11 @@
 //! Runs an FE-only case to its end time and writes the outputs; with
 //! `checkpoint.every` it writes `checkpoint.bin` now and then, and with
 //! `checkpoint.restart` it continues from one (the `checkpoint` submodule says how).
-use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
 
 use hvi_case::LoadedCase;
+use hvi_cli::progress::{Progress, ProgressMode};
 use serde_json::json;
 
 use crate::error::FemError;
@@ -103,8 +103,7 @@ fn run_inner(loaded: &LoadedCase, options: &RunOptions) -> Result<RunSummary, Fe
     };
     let mut cadence =
         hvi_protocol::checkpoint::Cadence::new(options.checkpoint.every, solver.time());
-    let progress = options.progress && std::io::stderr().is_terminal();
-    let mut last_progress = Instant::now();
+    let mut progress = Progress::new(ProgressMode::for_run(!options.progress), solver.time());
     while solver.time() < t_end * (1.0 - 1e-12) {
         if let Some(o) = out.as_mut()
             && cadence.as_mut().is_some_and(|k| k.due(solver.time()))
@@ -119,6 +118,7 @@ fn run_inner(loaded: &LoadedCase, options: &RunOptions) -> Result<RunSummary, Fe
         }
         let dt = hvi_case::step_towards(solver.stable_dt(), t_end - solver.time());
         if let Err(e) = solver.step(dt) {
+            progress.finish();
             if let (FemError::Guard(_), Some(o)) = (&e, out.as_mut()) {
                 o.frame(&solver)?;
                 o.flush()?;
@@ -143,18 +143,9 @@ fn run_inner(loaded: &LoadedCase, options: &RunOptions) -> Result<RunSummary, Fe
                 next_frame += time.output_interval;
             }
         }
-        if progress && last_progress.elapsed().as_secs_f64() > 1.0 {
-            last_progress = Instant::now();
-            let wall = start.elapsed().as_secs_f64();
-            let eta = wall * (t_end / solver.time() - 1.0);
-            eprintln!(
-                "t = {:.3e} s  step {}  dt = {:.3e} s  wall {wall:.1} s  ETA {eta:.0} s",
-                solver.time(),
-                solver.steps(),
-                dt
-            );
-        }
+        progress.update(solver.time(), t_end, solver.steps(), dt);
     }
+    progress.finish();
     let values = recorder.finish(loaded, &solver);
     let wall_s = start.elapsed().as_secs_f64();
     let initial = initial.unwrap_or_default();

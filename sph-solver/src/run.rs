@@ -10,7 +10,6 @@
 //! half-written folder is never presented as a result. A run stopped by a stability
 //! guard ([`crate::guards`]) also writes a last ParaView frame of the offending state.
 
-use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -19,6 +18,7 @@ use std::time::Instant;
 use hvi_analysis::Measurement;
 use hvi_analysis::report::{EnergyBalance, MetricsReport, write_report_md};
 use hvi_case::LoadedCase;
+use hvi_cli::progress::{Progress, ProgressMode};
 use hvi_protocol::checkpoint::CheckpointError;
 
 use crate::output::{HistoryRow, OutputError};
@@ -58,42 +58,6 @@ pub enum RunError {
         /// Simulation time reached (s).
         time: f64,
     },
-}
-
-struct Progress {
-    enabled: bool,
-    start: Instant,
-    last: Instant,
-}
-
-impl Progress {
-    fn update(&mut self, t: f64, t_end: f64, step: u64, dt: f64) {
-        if !self.enabled || self.last.elapsed().as_secs_f64() < 0.5 {
-            return;
-        }
-        self.last = Instant::now();
-        let wall = self.start.elapsed().as_secs_f64();
-        let eta = if t > 0.0 {
-            wall * (t_end - t) / t
-        } else {
-            f64::NAN
-        };
-        let mut err = std::io::stderr();
-        let _ = write!(
-            err,
-            "\r  t = {:8.3} µs / {:.3} µs   step {step:7}   dt = {:.3e} s   wall {wall:7.1} s   ETA {eta:7.1} s ",
-            t * 1e6,
-            t_end * 1e6,
-            dt
-        );
-        let _ = err.flush();
-    }
-
-    fn finish(&self) {
-        if self.enabled {
-            eprintln!();
-        }
-    }
 }
 
 fn write_failure(out: &Path, message: &str) {
@@ -139,11 +103,7 @@ fn run_inner(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, R
     }
     let mut cadence =
         hvi_protocol::checkpoint::Cadence::new(options.checkpoint.every, solver.time());
-    let mut progress = Progress {
-        enabled: !options.quiet && std::io::stderr().is_terminal(),
-        start: Instant::now(),
-        last: Instant::now(),
-    };
+    let mut progress = Progress::new(ProgressMode::for_run(options.quiet), solver.time());
     let eps = 1e-9 * t_end;
     let checkpoint::LoopVars {
         mut next_output,

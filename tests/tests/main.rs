@@ -7,6 +7,7 @@ mod guards;
 mod hybrid;
 mod interrupt;
 mod plots;
+mod progress;
 mod restart;
 mod shipped_cases;
 mod sibeaud_coupled;

@@ -1,7 +1,6 @@
 //! What hangs off the step loop: the handshake before it, the restart from a coupled
 //! checkpoint, the checkpoints between steps, and the finalise after it.
 use std::path::Path;
-use std::time::Instant;
 
 use hvi_case::LoadedCase;
 use hvi_protocol::checkpoint::Cadence;
@@ -75,7 +74,7 @@ impl<'a> Master<'a> {
             spent: 0.0,
             dt_prev: 0.0,
             next_history: 0.0,
-            progress: Progress::new(false, Instant::now(), 0.0),
+            progress: Progress::off(),
         })
     }
 

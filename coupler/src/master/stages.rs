@@ -355,7 +355,7 @@ impl Master<'_> {
             }
         }
         let t_end = self.loaded.case.time.end;
-        self.progress.show(self.time, self.steps, dt, t_end);
+        self.progress.update(self.time, t_end, self.steps, dt);
         Ok(())
     }
 
