@@ -256,13 +256,11 @@ fn check(
     if let Some(model) = &c.fem {
         let fem = hvi_fem_solver::FemSolver::new(&loaded, 1)
             .map_err(|e| CliError::Usage(e.to_string()))?;
-        let mut per_part = vec![0_usize; model.parts.len()];
-        for &p in fem.element_parts() {
-            if let Some(n) = per_part.get_mut(p as usize) {
-                *n += 1;
-            }
+        for w in fem.warnings() {
+            say!("  warning: {w}");
         }
-        for (i, (part, elements)) in model.parts.iter().zip(&per_part).enumerate() {
+        let parts = fem.part_extents(model.parts.len());
+        for (i, (part, extent)) in model.parts.iter().zip(&parts).enumerate() {
             let hybrid = match model.hybrid_target(&c.parts, i) {
                 Some(target) => format!(
                     ", hybrid: failed elements become particles of `{}`",
@@ -271,10 +269,12 @@ fn check(
                 None => String::new(),
             };
             say!(
-                "  FE part {:<14} {:<20} {:>8} elements{hybrid}",
+                "  FE part {:<14} {:<20} {:>8} elements, mass {:.4} g, box {} mm{hybrid}",
                 part.name,
                 part.material,
-                elements
+                extent.elements,
+                extent.mass * 1e3,
+                extent.box_mm()
             );
         }
         if let Some(e) = &model.erosion {

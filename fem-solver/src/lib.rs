@@ -47,4 +47,5 @@ mod testing;
 
 pub use error::{FemError, MeshError};
 pub use mesh::Mesh;
+pub use solver::access::PartExtent;
 pub use solver::{EnergyState, FemSolver, GaugePoint, SolverPart, StageTimes, StepTimes};

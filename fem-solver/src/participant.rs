@@ -99,6 +99,9 @@ impl FemParticipant {
         out: Option<PathBuf>,
     ) -> Result<Self, FemError> {
         let solver = FemSolver::new(loaded, threads)?;
+        for w in solver.warnings() {
+            eprintln!("warning: {w}");
+        }
         let sets = coupled_segment_sets(loaded);
         for (key, name) in &sets {
             if solver.segment_set(name).is_none() {

@@ -80,10 +80,8 @@ fn run_inner(loaded: &LoadedCase, options: &RunOptions) -> Result<RunSummary, Fe
     let mut solver = FemSolver::new(loaded, options.threads)?;
     let mut recorder = Recorder::new(loaded, &solver)?;
     let (mut out, resumed) = checkpoint::open(loaded, options, &mut solver, &mut recorder)?;
-    if options.progress {
-        for w in solver.warnings() {
-            eprintln!("warning: {w}");
-        }
+    for w in solver.warnings() {
+        eprintln!("warning: {w}");
     }
     let time = &loaded.case.time;
     let t_end = time.end;

@@ -63,7 +63,7 @@ const ELEMENT_CHUNK: usize = 512;
 /// Nodes per work item of the parallel node loop.
 const NODE_CHUNK: usize = 1024;
 
-mod access;
+pub mod access;
 
 /// Per-element state (structure of arrays).
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]

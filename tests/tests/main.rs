@@ -3,6 +3,7 @@
 mod bad_input;
 mod bench;
 mod coupled;
+mod deck;
 mod guards;
 mod hybrid;
 mod interrupt;

@@ -340,16 +340,8 @@ pub fn parse(text: &str, file: &Path) -> Result<(Mesh, Vec<String>), MeshError> 
             }
         }
     }
-    for (name, (line, count)) in skipped {
-        warnings.push(format!(
-            "{}:{line}: skipped unsupported keyword *{name}{}",
-            file.display(),
-            if count > 1 {
-                format!(" ({count} times)")
-            } else {
-                String::new()
-            }
-        ));
+    if !skipped.is_empty() {
+        warnings.push(skipped_summary(file, &skipped));
     }
 
     if raw_elements.is_empty() {
@@ -500,6 +492,37 @@ pub fn write(mesh: &Mesh, title: &str) -> String {
     }
     s.push_str("*END\n");
     s
+}
+
+/// One line for every keyword a deck's reader skipped: each name with its first line
+/// and count, and what applies instead. A material or equation-of-state card is not
+/// read: the case's TOML material of the part applies.
+fn skipped_summary(file: &Path, skipped: &BTreeMap<String, (usize, usize)>) -> String {
+    let names: Vec<String> = skipped
+        .iter()
+        .map(|(name, (line, count))| {
+            if *count > 1 {
+                format!("*{name} (line {line}, {count} times)")
+            } else {
+                format!("*{name} (line {line})")
+            }
+        })
+        .collect();
+    let materials = skipped
+        .keys()
+        .any(|n| n.starts_with("MAT") || n.starts_with("EOS"));
+    format!(
+        "{}: skipped {} unsupported keyword{}: {}{}",
+        file.display(),
+        skipped.len(),
+        if skipped.len() == 1 { "" } else { "s" },
+        names.join(", "),
+        if materials {
+            "; the case's TOML material of each part applies instead of the deck's material cards"
+        } else {
+            ""
+        }
+    )
 }
 
 #[cfg(test)]

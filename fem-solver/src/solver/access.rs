@@ -178,6 +178,28 @@ impl FemSolver {
         self.el.mass[e]
     }
 
+    /// Element count, mass and bounding box of each of the model's first `parts` parts,
+    /// from the current node positions: what `coupler check` prints, so that a deck
+    /// in millimetres read as metres shows at once (a box 1000× too large, a mass 10⁹×).
+    pub fn part_extents(&self, parts: usize) -> Vec<PartExtent> {
+        let mut extents = vec![PartExtent::default(); parts];
+        for (e, nodes) in self.el.conn.iter().enumerate() {
+            let Some(extent) = extents.get_mut(self.el.part[e] as usize) else {
+                continue;
+            };
+            extent.elements += 1;
+            extent.mass += self.el.mass[e];
+            for &n in nodes {
+                let x = self.x[n as usize];
+                for k in 0..3 {
+                    extent.min[k] = extent.min[k].min(x[k]);
+                    extent.max[k] = extent.max[k].max(x[k]);
+                }
+            }
+        }
+        extents
+    }
+
     /// Centroid of element `e` in the reference (initial) configuration (m).
     pub fn element_reference_centroid(&self, e: usize) -> [f64; 3] {
         let mut c = [0.0; 3];
@@ -197,5 +219,41 @@ impl FemSolver {
     /// Index of the part called `name`.
     pub fn part_index(&self, name: &str) -> Option<usize> {
         self.parts.iter().position(|p| p.name == name)
+    }
+}
+
+/// What one FE part holds: see [`FemSolver::part_extents`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PartExtent {
+    /// Number of elements.
+    pub elements: usize,
+    /// Total element mass (kg).
+    pub mass: f64,
+    /// Smallest node coordinates (m).
+    pub min: [f64; 3],
+    /// Largest node coordinates (m).
+    pub max: [f64; 3],
+}
+
+impl Default for PartExtent {
+    fn default() -> Self {
+        Self {
+            elements: 0,
+            mass: 0.0,
+            min: [f64::INFINITY; 3],
+            max: [f64::NEG_INFINITY; 3],
+        }
+    }
+}
+
+impl PartExtent {
+    /// The box as `[x0, y0, z0] .. [x1, y1, z1]` in millimetres (`empty` without
+    /// elements).
+    pub fn box_mm(&self) -> String {
+        if self.elements == 0 {
+            return "empty".to_owned();
+        }
+        let mm = |v: [f64; 3]| format!("[{:.4}, {:.4}, {:.4}]", v[0] * 1e3, v[1] * 1e3, v[2] * 1e3);
+        format!("{} .. {}", mm(self.min), mm(self.max))
     }
 }
