@@ -3,6 +3,12 @@
 //! The shear entries are the *tensor* components (σxy, not the engineering γxy = 2εxy),
 //! so every contraction counts them twice. All functions are allocation-free and
 //! `#[inline]`: they sit on the per-particle, per-step path of both solvers.
+//!
+//! Each function with a natural nalgebra counterpart (`Matrix3<f64>`, `SymmetricEigen`)
+//! was measured against it (docs/bench/tensor.md, `materials/benches/tensor.rs`): every
+//! closed form here is either faster or gives the same bits at the same cost, and those
+//! read no better expanded from Voigt storage to 3 × 3, so all of them stay hand-written
+//! and nalgebra is only a dev-dependency, for the benchmark.
 
 /// Symmetric 3×3 tensor stored as `[xx, yy, zz, xy, yz, zx]` (tensor shear components).
 pub type Sym3 = [f64; 6];
@@ -14,12 +20,23 @@ pub type VelocityGradient = [[f64; 3]; 3];
 const VOIGT: [[usize; 3]; 3] = [[0, 3, 5], [3, 1, 4], [5, 4, 2]];
 
 /// Trace `s_xx + s_yy + s_zz`.
+///
+/// Closed form kept: nalgebra's `Matrix3::trace` gives the same bits at the same cost
+/// (11 instructions a call against 10; 5.3 against 6.0 ns, within the noise; measured
+/// 2026-12-24 with `cargo bench -p hvi-materials --bench tensor` and its callgrind
+/// mode, docs/bench/tensor.md), and reads no better on the Voigt storage, which it
+/// would first expand to 3 × 3.
 #[inline]
 pub fn trace(s: &Sym3) -> f64 {
     s[0] + s[1] + s[2]
 }
 
 /// Deviatoric part `s − (tr s / 3) I`.
+///
+/// Closed form kept: nalgebra's `m − I tr m / 3` gives the same bits but takes 58
+/// instructions a call against 28 (36.6 against 14.5 ns; measured 2026-12-24 with
+/// `cargo bench -p hvi-materials --bench tensor` and its callgrind mode,
+/// docs/bench/tensor.md).
 #[inline]
 pub fn deviator(s: &Sym3) -> Sym3 {
     let m = trace(s) / 3.0;
@@ -27,6 +44,12 @@ pub fn deviator(s: &Sym3) -> Sym3 {
 }
 
 /// Full contraction `a : b = Σᵢⱼ aᵢⱼ bᵢⱼ` (each shear product counted twice).
+///
+/// Closed form kept: nalgebra's `Matrix3::dot` costs the same (31 instructions a call;
+/// 11.4 against 10.0 ns) but sums in another order, so it differs in the last bit on
+/// 56 % of random tensors (measured 2026-12-24 with `cargo bench -p hvi-materials
+/// --bench tensor` and its callgrind mode, docs/bench/tensor.md): not worth moving the
+/// solvers' results.
 #[inline]
 pub fn double_dot(a: &Sym3, b: &Sym3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + 2.0 * (a[3] * b[3] + a[4] * b[4] + a[5] * b[5])
@@ -34,6 +57,11 @@ pub fn double_dot(a: &Sym3, b: &Sym3) -> f64 {
 
 /// Von Mises equivalent stress `√(3/2 s′ : s′)` of the deviatoric part `s′` of `s`
 /// (Pa when `s` is a stress). For a uniaxial stress σ it returns |σ|.
+///
+/// Closed form kept: nalgebra's `(1.5 ‖dev s‖²)^½` takes 63 instructions a call against
+/// 36 (104 against 20.5 ns: its sum of squares is one serial chain) and differs in the
+/// last bit on 18 % of random tensors (measured 2026-12-24 with `cargo bench -p
+/// hvi-materials --bench tensor` and its callgrind mode, docs/bench/tensor.md).
 #[inline]
 pub fn von_mises(s: &Sym3) -> f64 {
     let d = deviator(s);
@@ -42,6 +70,11 @@ pub fn von_mises(s: &Sym3) -> f64 {
 
 /// Cauchy stress `σ = S − P I` from the deviatoric stress `S` and the pressure `P`
 /// (compression positive).
+///
+/// Closed form kept: nalgebra's `S − P I` gives the same bits at the same cost (20
+/// instructions a call; 10.6 against 10.4 ns; measured 2026-12-24 with `cargo bench -p
+/// hvi-materials --bench tensor` and its callgrind mode, docs/bench/tensor.md); it
+/// reads no better once it has to expand the Voigt storage to 3 × 3 and back.
 #[inline]
 pub fn cauchy(deviatoric: &Sym3, pressure: f64) -> Sym3 {
     let s = deviatoric;
@@ -56,6 +89,12 @@ pub fn cauchy(deviatoric: &Sym3, pressure: f64) -> Sym3 {
 }
 
 /// Rate of deformation `D = ½ (L + Lᵀ)` (1/s).
+///
+/// Closed form kept: nalgebra's `½ (L + Lᵀ)` gives the same bits at the same cost (30
+/// instructions a call against 29; 13.3 against 14.5 ns, within the noise; measured
+/// 2026-12-24 with `cargo bench -p hvi-materials --bench tensor` and its callgrind
+/// mode, docs/bench/tensor.md); it reads no better once it has to convert to `Matrix3`
+/// and back to Voigt.
 #[inline]
 pub fn symmetric_part(l: &VelocityGradient) -> Sym3 {
     [
@@ -70,6 +109,11 @@ pub fn symmetric_part(l: &VelocityGradient) -> Sym3 {
 
 /// `W S − S W` for the spin `W = ½ (L − Lᵀ)` and a symmetric `S`: the rotation terms of
 /// the Jaumann rate (`Ṡ = S^∇ + W S − S W`). The result is symmetric and traceless.
+///
+/// Closed form kept: nalgebra's `W S − S W` on `Matrix3` gives the same bits but takes
+/// 156 instructions a call against 114 (53.9 against 40.2 ns, +35 %; measured
+/// 2026-12-24 with `cargo bench -p hvi-materials --bench tensor` and its callgrind
+/// mode, docs/bench/tensor.md).
 #[inline]
 pub fn spin_commutator(l: &VelocityGradient, s: &Sym3) -> Sym3 {
     // W is skew: W = [[0, w01, w02], [-w01, 0, w12], [-w02, -w12, 0]].
@@ -114,6 +158,11 @@ pub fn to_matrix(s: &Sym3) -> [[f64; 3]; 3] {
 /// ```text
 /// λ_max = tr s / 3 + 2 √(J2/3) cos θ
 /// ```
+///
+/// Closed form kept: nalgebra's iterative `symmetric_eigenvalues().max()` takes 1734
+/// instructions a call against 352 (1830 against 312 ns) and differs in the last bits
+/// (2.8e-15 of the scale at most; measured 2026-12-24 with `cargo bench -p
+/// hvi-materials --bench tensor` and its callgrind mode, docs/bench/tensor.md).
 #[inline]
 pub fn largest_eigenvalue(s: &Sym3) -> f64 {
     lode_form(s).largest()
@@ -128,6 +177,11 @@ pub fn largest_eigenvalue(s: &Sym3) -> f64 {
 /// those of the 2 × 2 restriction of `s` to the plane normal to it, by one Jacobi
 /// rotation: the trigonometric solution alone would split a repeated pair by about
 /// √ε times the spread, and this way a repeated pair stays repeated to rounding.
+///
+/// Closed form kept: nalgebra's `SymmetricEigen` (sorted) takes 2464 instructions a
+/// call against 1255 (2206 against 1244 ns) and differs in the last bits (values
+/// 1.9e-15 of the scale at most; measured 2026-12-24 with `cargo bench -p hvi-materials
+/// --bench tensor` and its callgrind mode, docs/bench/tensor.md).
 pub fn principal_axes(s: &Sym3) -> ([f64; 3], [[f64; 3]; 3]) {
     axes_of(s, &lode_form(s))
 }
@@ -176,6 +230,11 @@ fn axes_of(s: &Sym3, form: &LodeForm) -> ([f64; 3], [[f64; 3]; 3]) {
 /// eigenvalues λₐ and unit eigenvectors eₐ ([`principal_axes`]): the tensile principal
 /// stresses that Monaghan's artificial stress opposes. A tensor with no tensile
 /// eigenvalue gives 0 and one with three gives itself, without the eigenvectors.
+///
+/// Closed form kept: the same sum over nalgebra's `SymmetricEigen` takes 2343
+/// instructions a call against 1449 (2041 against 1326 ns) and differs in the last bits
+/// (2.3e-15 of the scale at most; measured 2026-12-24 with `cargo bench -p
+/// hvi-materials --bench tensor` and its callgrind mode, docs/bench/tensor.md).
 pub fn tension_part(s: &Sym3) -> Sym3 {
     let form = lode_form(s);
     if form.largest() <= 0.0 {
