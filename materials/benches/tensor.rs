@@ -8,7 +8,7 @@
 //! tolerance (relative to the tensor's largest principal value), and the share of the
 //! batch on which the two agree to the bit is printed. Results: docs/bench/tensor.md.
 //!
-//! - `cargo bench -p hvi-materials --bench tensor`: criterion, ns per batch of 4096
+//! - `cargo bench -p hvi-materials --features nalgebra-bench --bench tensor`: criterion, ns per batch of 4096
 //!   calls; `TENSOR_BENCH_ORDER=nalgebra` times each nalgebra counterpart before its
 //!   hand-written function, to interleave runs of both orders on a loaded machine.
 //! - `TENSOR_CALLGRIND=NAME/SIDE` (SIDE `hand`, `nalgebra` or `none`) makes the binary

@@ -23,7 +23,7 @@ const VOIGT: [[usize; 3]; 3] = [[0, 3, 5], [3, 1, 4], [5, 4, 2]];
 ///
 /// Closed form kept: nalgebra's `Matrix3::trace` gives the same bits at the same cost
 /// (11 instructions a call against 10; 5.3 against 6.0 ns, within the noise; measured
-/// 2026-12-24 with `cargo bench -p hvi-materials --bench tensor` and its callgrind
+/// 2026-12-24 with `cargo bench -p hvi-materials --features nalgebra-bench --bench tensor` and its callgrind
 /// mode, docs/bench/tensor.md), and reads no better on the Voigt storage, which it
 /// would first expand to 3 × 3.
 #[inline]
@@ -35,7 +35,7 @@ pub fn trace(s: &Sym3) -> f64 {
 ///
 /// Closed form kept: nalgebra's `m − I tr m / 3` gives the same bits but takes 58
 /// instructions a call against 28 (36.6 against 14.5 ns; measured 2026-12-24 with
-/// `cargo bench -p hvi-materials --bench tensor` and its callgrind mode,
+/// `cargo bench -p hvi-materials --features nalgebra-bench --bench tensor` and its callgrind mode,
 /// docs/bench/tensor.md).
 #[inline]
 pub fn deviator(s: &Sym3) -> Sym3 {
@@ -47,7 +47,7 @@ pub fn deviator(s: &Sym3) -> Sym3 {
 ///
 /// Closed form kept: nalgebra's `Matrix3::dot` costs the same (31 instructions a call;
 /// 11.4 against 10.0 ns) but sums in another order, so it differs in the last bit on
-/// 56 % of random tensors (measured 2026-12-24 with `cargo bench -p hvi-materials
+/// 56 % of random tensors (measured 2026-12-24 with `cargo bench -p hvi-materials --features nalgebra-bench
 /// --bench tensor` and its callgrind mode, docs/bench/tensor.md): not worth moving the
 /// solvers' results.
 #[inline]
@@ -61,7 +61,7 @@ pub fn double_dot(a: &Sym3, b: &Sym3) -> f64 {
 /// Closed form kept: nalgebra's `(1.5 ‖dev s‖²)^½` takes 63 instructions a call against
 /// 36 (104 against 20.5 ns: its sum of squares is one serial chain) and differs in the
 /// last bit on 18 % of random tensors (measured 2026-12-24 with `cargo bench -p
-/// hvi-materials --bench tensor` and its callgrind mode, docs/bench/tensor.md).
+/// hvi-materials --features nalgebra-bench --bench tensor` and its callgrind mode, docs/bench/tensor.md).
 #[inline]
 pub fn von_mises(s: &Sym3) -> f64 {
     let d = deviator(s);
@@ -73,7 +73,7 @@ pub fn von_mises(s: &Sym3) -> f64 {
 ///
 /// Closed form kept: nalgebra's `S − P I` gives the same bits at the same cost (20
 /// instructions a call; 10.6 against 10.4 ns; measured 2026-12-24 with `cargo bench -p
-/// hvi-materials --bench tensor` and its callgrind mode, docs/bench/tensor.md); it
+/// hvi-materials --features nalgebra-bench --bench tensor` and its callgrind mode, docs/bench/tensor.md); it
 /// reads no better once it has to expand the Voigt storage to 3 × 3 and back.
 #[inline]
 pub fn cauchy(deviatoric: &Sym3, pressure: f64) -> Sym3 {
@@ -92,7 +92,7 @@ pub fn cauchy(deviatoric: &Sym3, pressure: f64) -> Sym3 {
 ///
 /// Closed form kept: nalgebra's `½ (L + Lᵀ)` gives the same bits at the same cost (30
 /// instructions a call against 29; 13.3 against 14.5 ns, within the noise; measured
-/// 2026-12-24 with `cargo bench -p hvi-materials --bench tensor` and its callgrind
+/// 2026-12-24 with `cargo bench -p hvi-materials --features nalgebra-bench --bench tensor` and its callgrind
 /// mode, docs/bench/tensor.md); it reads no better once it has to convert to `Matrix3`
 /// and back to Voigt.
 #[inline]
@@ -112,7 +112,7 @@ pub fn symmetric_part(l: &VelocityGradient) -> Sym3 {
 ///
 /// Closed form kept: nalgebra's `W S − S W` on `Matrix3` gives the same bits but takes
 /// 156 instructions a call against 114 (53.9 against 40.2 ns, +35 %; measured
-/// 2026-12-24 with `cargo bench -p hvi-materials --bench tensor` and its callgrind
+/// 2026-12-24 with `cargo bench -p hvi-materials --features nalgebra-bench --bench tensor` and its callgrind
 /// mode, docs/bench/tensor.md).
 #[inline]
 pub fn spin_commutator(l: &VelocityGradient, s: &Sym3) -> Sym3 {
@@ -162,7 +162,7 @@ pub fn to_matrix(s: &Sym3) -> [[f64; 3]; 3] {
 /// Closed form kept: nalgebra's iterative `symmetric_eigenvalues().max()` takes 1734
 /// instructions a call against 352 (1830 against 312 ns) and differs in the last bits
 /// (2.8e-15 of the scale at most; measured 2026-12-24 with `cargo bench -p
-/// hvi-materials --bench tensor` and its callgrind mode, docs/bench/tensor.md).
+/// hvi-materials --features nalgebra-bench --bench tensor` and its callgrind mode, docs/bench/tensor.md).
 #[inline]
 pub fn largest_eigenvalue(s: &Sym3) -> f64 {
     lode_form(s).largest()
@@ -180,7 +180,7 @@ pub fn largest_eigenvalue(s: &Sym3) -> f64 {
 ///
 /// Closed form kept: nalgebra's `SymmetricEigen` (sorted) takes 2464 instructions a
 /// call against 1255 (2206 against 1244 ns) and differs in the last bits (values
-/// 1.9e-15 of the scale at most; measured 2026-12-24 with `cargo bench -p hvi-materials
+/// 1.9e-15 of the scale at most; measured 2026-12-24 with `cargo bench -p hvi-materials --features nalgebra-bench
 /// --bench tensor` and its callgrind mode, docs/bench/tensor.md).
 pub fn principal_axes(s: &Sym3) -> ([f64; 3], [[f64; 3]; 3]) {
     axes_of(s, &lode_form(s))
@@ -234,7 +234,7 @@ fn axes_of(s: &Sym3, form: &LodeForm) -> ([f64; 3], [[f64; 3]; 3]) {
 /// Closed form kept: the same sum over nalgebra's `SymmetricEigen` takes 2343
 /// instructions a call against 1449 (2041 against 1326 ns) and differs in the last bits
 /// (2.3e-15 of the scale at most; measured 2026-12-24 with `cargo bench -p
-/// hvi-materials --bench tensor` and its callgrind mode, docs/bench/tensor.md).
+/// hvi-materials --features nalgebra-bench --bench tensor` and its callgrind mode, docs/bench/tensor.md).
 pub fn tension_part(s: &Sym3) -> Sym3 {
     let form = lode_form(s);
     if form.largest() <= 0.0 {
