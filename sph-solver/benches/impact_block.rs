@@ -1,6 +1,8 @@
 //! Throughput of the SPH step on a fixed impact block (~50k particles): a 6 mm Al sphere
 //! at 5 km/s into a 28 × 28 × 4 mm Al 6061-T6 plate, full model, spacing 0.4 mm.
-//! Reports particle-steps per second per thread and the share of step time per stage.
+//! Reports particle-steps per second per thread (of wall time, and of the CPU time the
+//! process's threads ran, which other jobs on a loaded machine inflate far less) and the
+//! share of step time per stage.
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -70,6 +72,18 @@ fn impact_block(threads: usize) -> Solver {
     s
 }
 
+/// CPU time (s) that the threads of this process have run, from the scheduler's
+/// per-thread statistics (`/proc/self/task/*/schedstat`, first field in ns); `None`
+/// where those are not available.
+fn process_cpu_seconds() -> Option<f64> {
+    let mut total = 0u64;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let stat = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
+        total += stat.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(total as f64 * 1e-9)
+}
+
 fn bench(c: &mut Criterion) {
     let max_threads = std::thread::available_parallelism()
         .map(|n| n.get())
@@ -83,6 +97,7 @@ fn bench(c: &mut Criterion) {
         let mut solver = impact_block(threads);
         let particles = solver.active_count();
         let before = *solver.stage_times();
+        let cpu_before = process_cpu_seconds();
         let start = Instant::now();
         let mut steps = 0u64;
         group.bench_function(
@@ -95,12 +110,18 @@ fn bench(c: &mut Criterion) {
             },
         );
         let wall = start.elapsed().as_secs_f64();
+        let cpu = process_cpu_seconds()
+            .zip(cpu_before)
+            .map(|(now, was)| now - was);
         let t = *solver.stage_times();
         let total = t.total() - before.total();
         let share = |now: f64, was: f64| 100.0 * (now - was) / total;
+        let per_cpu = cpu.map_or("n/a".to_string(), |cpu| {
+            format!("{:.3e}", particles as f64 * steps as f64 / cpu)
+        });
         println!(
             "impact block: {particles} particles, {threads} thread(s): {:.3e} particle-steps/s per thread; \
-             time shares: neighbour search {:.1} %, forces {:.1} %, stress update {:.1} %, integration {:.1} %",
+             {per_cpu} particle-steps per CPU second; time shares: neighbour search {:.1} %, forces {:.1} %, stress update {:.1} %, integration {:.1} %",
             particles as f64 * steps as f64 / wall / threads as f64,
             share(t.neighbour_search, before.neighbour_search),
             share(t.forces, before.forces),
