@@ -237,6 +237,44 @@ fn for_each_block<T: Send + Default>(
     });
 }
 
+/// What every block of a pass reads.
+#[derive(Clone, Copy)]
+struct PassInputs<'a> {
+    grid: &'a NeighbourGrid,
+    list: &'a NeighbourList,
+    entries: &'a Entries,
+    k: &'a PairConstants,
+}
+
+/// Defines `$run`, which runs the block function `$body` for an integral or fractional
+/// artificial-stress exponent.
+macro_rules! pass_variants {
+    ($body:ident, $run:ident, $sum:ty $(, $extra:ident: $extra_ty:ty)*) => {
+        fn $run<K: Kernel>(
+            first: usize,
+            sums: &mut [$sum],
+            pass: &PassInputs<'_>,
+            integral: bool,
+            $($extra: $extra_ty,)*
+        ) {
+            if integral {
+                $body::<K, true>(first, sums, pass, $($extra,)*)
+            } else {
+                $body::<K, false>(first, sums, pass, $($extra,)*)
+            }
+        }
+    };
+}
+
+pass_variants!(block_deformation, run_deformation, DeformationRates);
+pass_variants!(block_acceleration, run_acceleration, ForceRates);
+pass_variants!(
+    block_work_power,
+    run_work_power,
+    f64,
+    mean_velocity: &[[f64; 3]]
+);
+
 /// The pair volumes of the velocity gradient, (Vⱼ for i, Vᵢ for j): mⱼ/ρⱼ and mᵢ/ρᵢ, or
 /// mⱼ/max(ρᵢ, ρⱼ) and mᵢ/max(ρᵢ, ρⱼ) (one division).
 #[inline(always)]
@@ -283,30 +321,37 @@ pub fn deformation_rates<K: Kernel>(
     constants: &PairConstants,
     out: &mut [DeformationRates],
 ) {
+    let pass = PassInputs {
+        grid,
+        list,
+        entries,
+        k: constants,
+    };
     for_each_block(out, list, constants, |first, sums, integral| {
-        if integral {
-            block_deformation::<K, true>(first, sums, grid, list, entries, constants)
-        } else {
-            block_deformation::<K, false>(first, sums, grid, list, entries, constants)
-        }
+        run_deformation::<K>(first, sums, &pass, integral)
     });
 }
 
-/// The deformation pass over the block of particles `first..first + sums.len()`.
+/// The deformation pass over the block of particles `first..first + sums.len()`. One
+/// loop over each row (its mutual pairs first, which also add to the partner), so that
+/// the pair code is inlined once and the row's sums stay in registers.
 #[inline(always)]
 fn block_deformation<K: Kernel, const INTEGRAL: bool>(
     first: usize,
     sums: &mut [DeformationRates],
-    grid: &NeighbourGrid,
-    list: &NeighbourList,
-    entries: &Entries,
-    k: &PairConstants,
+    pass: &PassInputs<'_>,
 ) {
+    let PassInputs {
+        grid,
+        list,
+        entries,
+        k,
+    } = *pass;
     for i in first..first + sums.len() {
         let (pi, di) = (&entries.position[i], &entries.data[i]);
-        let (mutual, one_sided) = list.row(i);
+        let mutual = list.row(i).0.len();
         let mut own = DeformationRates::default();
-        let mut visit = |s: u32| {
+        for (n, &s) in list.of(i).iter().enumerate() {
             let dj = &grid.sorted_data[s as usize];
             let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
             let (g, v) = (p.gradient, p.relative_velocity);
@@ -316,15 +361,10 @@ fn block_deformation<K: Kernel, const INTEGRAL: bool>(
                 std::array::from_fn(|a| std::array::from_fn(|b| v[a] * g[b]));
             let (volume_j, volume_i) = pair_volumes(k, di, dj);
             own.add_pair(&product, volume_j, dj.mass, dissipation);
-            (product, volume_i, dissipation)
-        };
-        for &s in mutual {
-            let (product, volume_i, dissipation) = visit(s);
-            let j = grid.sorted_entry[s as usize] as usize;
-            sums[j - first].add_pair(&product, volume_i, di.mass, dissipation);
-        }
-        for &s in one_sided {
-            visit(s);
+            if n < mutual {
+                let j = grid.sorted_entry[s as usize] as usize;
+                sums[j - first].add_pair(&product, volume_i, di.mass, dissipation);
+            }
         }
         sums[i - first].add(&own);
     }
@@ -344,12 +384,14 @@ pub fn work_power<K: Kernel>(
     mean_velocity: &[[f64; 3]],
     out: &mut [f64],
 ) {
+    let pass = PassInputs {
+        grid,
+        list,
+        entries,
+        k: constants,
+    };
     for_each_block(out, list, constants, |first, sums, integral| {
-        if integral {
-            block_work_power::<K, true>(first, sums, grid, list, entries, constants, mean_velocity)
-        } else {
-            block_work_power::<K, false>(first, sums, grid, list, entries, constants, mean_velocity)
-        }
+        run_work_power::<K>(first, sums, &pass, integral, mean_velocity)
     });
 }
 
@@ -362,24 +404,27 @@ fn work_share(stress_term: &Sym3, half_e: &Sym3, gradient: &[f64; 3], v: &[f64; 
     v[0] * ag[0] + v[1] * ag[1] + v[2] * ag[2]
 }
 
-/// The work pass over the block of particles `first..first + sums.len()`.
-#[allow(clippy::too_many_arguments)]
+/// The work pass over the block of particles `first..first + sums.len()` (one loop per
+/// row, as [`block_deformation`]).
 #[inline(always)]
 fn block_work_power<K: Kernel, const INTEGRAL: bool>(
     first: usize,
     sums: &mut [f64],
-    grid: &NeighbourGrid,
-    list: &NeighbourList,
-    entries: &Entries,
-    k: &PairConstants,
+    pass: &PassInputs<'_>,
     mean_velocity: &[[f64; 3]],
 ) {
+    let PassInputs {
+        grid,
+        list,
+        entries,
+        k,
+    } = *pass;
     for i in first..first + sums.len() {
         let (pi, di) = (&entries.position[i], &entries.data[i]);
         let vi = mean_velocity[i];
-        let (mutual, one_sided) = list.row(i);
+        let mutual = list.row(i).0.len();
         let mut own = 0.0;
-        let mut visit = |s: u32| {
+        for (n, &s) in list.of(i).iter().enumerate() {
             let dj = &grid.sorted_data[s as usize];
             let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
             let vj = mean_velocity[grid.sorted_entry[s as usize] as usize];
@@ -390,15 +435,10 @@ fn block_work_power<K: Kernel, const INTEGRAL: bool>(
             }
             let half_e = half_e.map(|e| 0.5 * e);
             own -= dj.mass * work_share(&di.stress_term, &half_e, &p.gradient, &v);
-            (dj, half_e, p.gradient, v)
-        };
-        for &s in mutual {
-            let (dj, half_e, gradient, v) = visit(s);
-            let j = grid.sorted_entry[s as usize] as usize;
-            sums[j - first] -= di.mass * work_share(&dj.stress_term, &half_e, &gradient, &v);
-        }
-        for &s in one_sided {
-            visit(s);
+            if n < mutual {
+                let j = grid.sorted_entry[s as usize] as usize;
+                sums[j - first] -= di.mass * work_share(&dj.stress_term, &half_e, &p.gradient, &v);
+            }
         }
         sums[i - first] += own;
     }
@@ -412,12 +452,14 @@ pub fn accelerations<K: Kernel>(
     constants: &PairConstants,
     out: &mut [ForceRates],
 ) {
+    let pass = PassInputs {
+        grid,
+        list,
+        entries,
+        k: constants,
+    };
     for_each_block(out, list, constants, |first, sums, integral| {
-        if integral {
-            block_acceleration::<K, true>(first, sums, grid, list, entries, constants)
-        } else {
-            block_acceleration::<K, false>(first, sums, grid, list, entries, constants)
-        }
+        run_acceleration::<K>(first, sums, &pass, integral)
     });
 }
 
@@ -444,21 +486,25 @@ impl ForceRates {
     }
 }
 
-/// The force pass over the block of particles `first..first + sums.len()`.
+/// The force pass over the block of particles `first..first + sums.len()` (one loop per
+/// row, as [`block_deformation`]).
 #[inline(always)]
 fn block_acceleration<K: Kernel, const INTEGRAL: bool>(
     first: usize,
     sums: &mut [ForceRates],
-    grid: &NeighbourGrid,
-    list: &NeighbourList,
-    entries: &Entries,
-    k: &PairConstants,
+    pass: &PassInputs<'_>,
 ) {
+    let PassInputs {
+        grid,
+        list,
+        entries,
+        k,
+    } = *pass;
     for i in first..first + sums.len() {
         let (pi, di) = (&entries.position[i], &entries.data[i]);
-        let (mutual, one_sided) = list.row(i);
+        let mutual = list.row(i).0.len();
         let mut own = ForceRates::default();
-        let mut visit = |s: u32| {
+        for (n, &s) in list.of(i).iter().enumerate() {
             let dj = &grid.sorted_data[s as usize];
             let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
             let heating = p.artificial_stress_power();
@@ -471,15 +517,10 @@ fn block_acceleration<K: Kernel, const INTEGRAL: bool>(
             }
             let ag = sym_times(&a, &p.gradient);
             own.add_pair(&ag, dj.mass, heating, p.mu);
-            (ag, heating, p.mu)
-        };
-        for &s in mutual {
-            let (ag, heating, mu) = visit(s);
-            let j = grid.sorted_entry[s as usize] as usize;
-            sums[j - first].add_pair(&ag.map(|f| -f), di.mass, heating, mu);
-        }
-        for &s in one_sided {
-            visit(s);
+            if n < mutual {
+                let j = grid.sorted_entry[s as usize] as usize;
+                sums[j - first].add_pair(&ag.map(|f| -f), di.mass, heating, p.mu);
+            }
         }
         sums[i - first].add(&own);
     }
