@@ -133,14 +133,70 @@ impl Pair {
     }
 }
 
+/// The first stage of a pair: the relative position and velocity, the distance and the
+/// two divisions, which the rest of the pair waits on. The pair loops take a
+/// [batch](PAIR_BATCH) of pairs through this stage before the rest, so that the
+/// processor overlaps the square roots and divisions of several pairs instead of
+/// waiting on each (one pair's code alone nearly fills its reorder window).
+#[derive(Clone, Copy, Debug, Default)]
+struct Geometry {
+    /// vᵢ − vⱼ (m/s).
+    relative_velocity: [f64; 3],
+    /// xᵢⱼ on the pass's configuration (m).
+    dx: [f64; 3],
+    /// h̄ (m).
+    h: f64,
+    /// rᵢⱼ (m).
+    r: f64,
+    /// rᵢⱼ held off zero, max(r, 10⁻⁹ h̄) (m).
+    r_held: f64,
+    /// 1/(h̄ r_held) (1/m²).
+    inv_hr: f64,
+    /// ρ̄ (kg/m³).
+    rho_bar: f64,
+    /// D = r² + 0.01 h̄² (m²).
+    softened: f64,
+    /// 1/(D ρ̄) (m/kg).
+    inv_softened_rho: f64,
+}
+
+/// Pairs per batch of the pair loops (see [`Geometry`]).
+const PAIR_BATCH: usize = 8;
+
+/// Calls `visit(n, slot, geometry)` for the pairs of `row` (the slots of particle i at
+/// `pi` with `di`) in order, n counting from 0, each batch's geometry computed first.
 #[inline(always)]
-fn pair<K: Kernel, const INTEGRAL: bool>(
+fn for_each_pair(
+    row: &[u32],
+    pi: &[f64; 4],
+    di: &NeighbourData,
+    grid: &NeighbourGrid,
+    k: &PairConstants,
+    mut visit: impl FnMut(usize, usize, &Geometry),
+) {
+    let mut batch = [Geometry::default(); PAIR_BATCH];
+    for (b, chunk) in row.chunks(PAIR_BATCH).enumerate() {
+        for (g, &s) in batch.iter_mut().zip(chunk) {
+            let (pj, dj) = (
+                &grid.sorted_position[s as usize],
+                &grid.sorted_data[s as usize],
+            );
+            *g = geometry(pi, di, pj, dj, k);
+        }
+        for (m, (&s, g)) in chunk.iter().zip(&batch).enumerate() {
+            visit(b * PAIR_BATCH + m, s as usize, g);
+        }
+    }
+}
+
+#[inline(always)]
+fn geometry(
     pi: &[f64; 4],
     di: &NeighbourData,
     pj: &[f64; 4],
     dj: &NeighbourData,
     k: &PairConstants,
-) -> Pair {
+) -> Geometry {
     let v = [
         di.velocity[0] - dj.velocity[0],
         di.velocity[1] - dj.velocity[1],
@@ -159,18 +215,63 @@ fn pair<K: Kernel, const INTEGRAL: bool>(
     // whose gradient vanishes with xᵢⱼ) so that 1/h stays finite.
     let r_held = r.max(1e-9 * h);
     let inv_hr = 1.0 / (h * r_held);
+    // μ and Π from one division, 1/(D ρ̄) with D = r² + 0.01 h̄².
+    let rho_bar = 0.5 * (di.density + dj.density);
+    let softened = r2 + 0.01 * h * h;
+    let inv_softened_rho = 1.0 / (softened * rho_bar);
+    Geometry {
+        relative_velocity: v,
+        dx,
+        h,
+        r,
+        r_held,
+        inv_hr,
+        rho_bar,
+        softened,
+        inv_softened_rho,
+    }
+}
+
+/// One pair in one go (the tests' full gather).
+#[cfg(test)]
+fn pair<K: Kernel, const INTEGRAL: bool>(
+    pi: &[f64; 4],
+    di: &NeighbourData,
+    pj: &[f64; 4],
+    dj: &NeighbourData,
+    k: &PairConstants,
+) -> Pair {
+    pair_from::<K, INTEGRAL>(&geometry(pi, di, pj, dj, k), di, dj, k)
+}
+
+/// The rest of a pair from its [`Geometry`].
+#[inline(always)]
+fn pair_from<K: Kernel, const INTEGRAL: bool>(
+    g: &Geometry,
+    di: &NeighbourData,
+    dj: &NeighbourData,
+    k: &PairConstants,
+) -> Pair {
+    let Geometry {
+        relative_velocity: v,
+        dx,
+        h,
+        r,
+        r_held,
+        inv_hr,
+        rho_bar,
+        softened,
+        inv_softened_rho: inv,
+    } = *g;
     let inv_h = r_held * inv_hr;
     let q = r * inv_h;
     let f = K::gradient_factor_of(q, inv_h, h * h * inv_hr) * k.gradient_scale;
     let gradient = [dx[0] * f, dx[1] * f, dx[2] * f];
     let vdotx = v[0] * dx[0] + v[1] * dx[1] + v[2] * dx[2];
     let mut a: Sym3 = [0.0; 6];
-    // μ and Π from one division, 1/(D ρ̄) with D = r² + 0.01 h̄², computed for every pair
-    // and kept for approaching ones (Π is then zero for the others), without a branch.
+    // μ and Π computed for every pair and kept for approaching ones (Π is then zero for
+    // the others), without a branch.
     let c_bar = 0.5 * (di.sound_speed + dj.sound_speed);
-    let rho_bar = 0.5 * (di.density + dj.density);
-    let softened = r2 + 0.01 * h * h;
-    let inv = 1.0 / (softened * rho_bar);
     let mu = if vdotx < 0.0 {
         h * vdotx * rho_bar * inv
     } else {
@@ -351,9 +452,9 @@ fn block_deformation<K: Kernel, const INTEGRAL: bool>(
         let (pi, di) = (&entries.position[i], &entries.data[i]);
         let mutual = list.row(i).0.len();
         let mut own = DeformationRates::default();
-        for (n, &s) in list.of(i).iter().enumerate() {
-            let dj = &grid.sorted_data[s as usize];
-            let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
+        for_each_pair(list.of(i), pi, di, grid, k, |n, s, geometry| {
+            let dj = &grid.sorted_data[s];
+            let p = pair_from::<K, INTEGRAL>(geometry, di, dj, k);
             let (g, v) = (p.gradient, p.relative_velocity);
             let viscous_power = -p.viscous_pressure * (v[0] * g[0] + v[1] * g[1] + v[2] * g[2]);
             let dissipation = viscous_power + 0.5 * p.artificial_stress_power();
@@ -362,10 +463,10 @@ fn block_deformation<K: Kernel, const INTEGRAL: bool>(
             let (volume_j, volume_i) = pair_volumes(k, di, dj);
             own.add_pair(&product, volume_j, dj.mass, dissipation);
             if n < mutual {
-                let j = grid.sorted_entry[s as usize] as usize;
+                let j = grid.sorted_entry[s] as usize;
                 sums[j - first].add_pair(&product, volume_i, di.mass, dissipation);
             }
-        }
+        });
         sums[i - first].add(&own);
     }
     for o in sums.iter_mut() {
@@ -424,10 +525,10 @@ fn block_work_power<K: Kernel, const INTEGRAL: bool>(
         let vi = mean_velocity[i];
         let mutual = list.row(i).0.len();
         let mut own = 0.0;
-        for (n, &s) in list.of(i).iter().enumerate() {
-            let dj = &grid.sorted_data[s as usize];
-            let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
-            let vj = mean_velocity[grid.sorted_entry[s as usize] as usize];
+        for_each_pair(list.of(i), pi, di, grid, k, |n, s, geometry| {
+            let dj = &grid.sorted_data[s];
+            let p = pair_from::<K, INTEGRAL>(geometry, di, dj, k);
+            let vj = mean_velocity[grid.sorted_entry[s] as usize];
             let v = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
             let mut half_e = p.artificial_stress;
             for c in 0..3 {
@@ -436,10 +537,10 @@ fn block_work_power<K: Kernel, const INTEGRAL: bool>(
             let half_e = half_e.map(|e| 0.5 * e);
             own -= dj.mass * work_share(&di.stress_term, &half_e, &p.gradient, &v);
             if n < mutual {
-                let j = grid.sorted_entry[s as usize] as usize;
+                let j = grid.sorted_entry[s] as usize;
                 sums[j - first] -= di.mass * work_share(&dj.stress_term, &half_e, &p.gradient, &v);
             }
-        }
+        });
         sums[i - first] += own;
     }
 }
@@ -504,9 +605,9 @@ fn block_acceleration<K: Kernel, const INTEGRAL: bool>(
         let (pi, di) = (&entries.position[i], &entries.data[i]);
         let mutual = list.row(i).0.len();
         let mut own = ForceRates::default();
-        for (n, &s) in list.of(i).iter().enumerate() {
-            let dj = &grid.sorted_data[s as usize];
-            let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
+        for_each_pair(list.of(i), pi, di, grid, k, |n, s, geometry| {
+            let dj = &grid.sorted_data[s];
+            let p = pair_from::<K, INTEGRAL>(geometry, di, dj, k);
             let heating = p.artificial_stress_power();
             let mut a = p.artificial_stress;
             for c in 0..3 {
@@ -518,10 +619,10 @@ fn block_acceleration<K: Kernel, const INTEGRAL: bool>(
             let ag = sym_times(&a, &p.gradient);
             own.add_pair(&ag, dj.mass, heating, p.mu);
             if n < mutual {
-                let j = grid.sorted_entry[s as usize] as usize;
+                let j = grid.sorted_entry[s] as usize;
                 sums[j - first].add_pair(&ag.map(|f| -f), di.mass, heating, p.mu);
             }
-        }
+        });
         sums[i - first].add(&own);
     }
 }
