@@ -137,14 +137,70 @@ impl Pair {
     }
 }
 
+/// The first stage of a pair: the relative position and velocity, the distance and the
+/// two divisions, which the rest of the pair waits on. The pair loops take a
+/// [batch](PAIR_BATCH) of pairs through this stage before the rest, so that the
+/// processor overlaps the square roots and divisions of several pairs instead of
+/// waiting on each (one pair's code alone nearly fills its reorder window).
+#[derive(Clone, Copy, Debug, Default)]
+struct Geometry {
+    /// vᵢ − vⱼ (m/s).
+    relative_velocity: [f64; 3],
+    /// xᵢⱼ on the pass's configuration (m).
+    dx: [f64; 3],
+    /// h̄ (m).
+    h: f64,
+    /// rᵢⱼ (m).
+    r: f64,
+    /// rᵢⱼ held off zero, max(r, 10⁻⁹ h̄) (m).
+    r_held: f64,
+    /// 1/(h̄ r_held) (1/m²).
+    inv_hr: f64,
+    /// ρ̄ (kg/m³).
+    rho_bar: f64,
+    /// D = r² + 0.01 h̄² (m²).
+    softened: f64,
+    /// 1/(D ρ̄) (m/kg).
+    inv_softened_rho: f64,
+}
+
+/// Pairs per batch of the pair loops (see [`Geometry`]).
+const PAIR_BATCH: usize = 8;
+
+/// Calls `visit(n, slot, geometry)` for the pairs of `row` (the slots of particle i at
+/// `pi` with `di`) in order, n counting from 0, each batch's geometry computed first.
 #[inline(always)]
-fn pair<K: Kernel, const INTEGRAL: bool>(
+fn for_each_pair(
+    row: &[u32],
+    pi: &[f64; 4],
+    di: &NeighbourData,
+    grid: &NeighbourGrid,
+    k: &PairConstants,
+    mut visit: impl FnMut(usize, usize, &Geometry),
+) {
+    let mut batch = [Geometry::default(); PAIR_BATCH];
+    for (b, chunk) in row.chunks(PAIR_BATCH).enumerate() {
+        for (g, &s) in batch.iter_mut().zip(chunk) {
+            let (pj, dj) = (
+                &grid.sorted_position[s as usize],
+                &grid.sorted_data[s as usize],
+            );
+            *g = geometry(pi, di, pj, dj, k);
+        }
+        for (m, (&s, g)) in chunk.iter().zip(&batch).enumerate() {
+            visit(b * PAIR_BATCH + m, s as usize, g);
+        }
+    }
+}
+
+#[inline(always)]
+fn geometry(
     pi: &[f64; 4],
     di: &NeighbourData,
     pj: &[f64; 4],
     dj: &NeighbourData,
     k: &PairConstants,
-) -> Pair {
+) -> Geometry {
     let v = [
         di.velocity[0] - dj.velocity[0],
         di.velocity[1] - dj.velocity[1],
@@ -163,18 +219,63 @@ fn pair<K: Kernel, const INTEGRAL: bool>(
     // whose gradient vanishes with xᵢⱼ) so that 1/h stays finite.
     let r_held = r.max(1e-9 * h);
     let inv_hr = 1.0 / (h * r_held);
+    // μ and Π from one division, 1/(D ρ̄) with D = r² + 0.01 h̄².
+    let rho_bar = 0.5 * (di.density + dj.density);
+    let softened = r2 + 0.01 * h * h;
+    let inv_softened_rho = 1.0 / (softened * rho_bar);
+    Geometry {
+        relative_velocity: v,
+        dx,
+        h,
+        r,
+        r_held,
+        inv_hr,
+        rho_bar,
+        softened,
+        inv_softened_rho,
+    }
+}
+
+/// One pair in one go (the tests' full gather).
+#[cfg(test)]
+fn pair<K: Kernel, const INTEGRAL: bool>(
+    pi: &[f64; 4],
+    di: &NeighbourData,
+    pj: &[f64; 4],
+    dj: &NeighbourData,
+    k: &PairConstants,
+) -> Pair {
+    pair_from::<K, INTEGRAL>(&geometry(pi, di, pj, dj, k), di, dj, k)
+}
+
+/// The rest of a pair from its [`Geometry`].
+#[inline(always)]
+fn pair_from<K: Kernel, const INTEGRAL: bool>(
+    g: &Geometry,
+    di: &NeighbourData,
+    dj: &NeighbourData,
+    k: &PairConstants,
+) -> Pair {
+    let Geometry {
+        relative_velocity: v,
+        dx,
+        h,
+        r,
+        r_held,
+        inv_hr,
+        rho_bar,
+        softened,
+        inv_softened_rho: inv,
+    } = *g;
     let inv_h = r_held * inv_hr;
     let q = r * inv_h;
     let f = K::gradient_factor_of(q, inv_h, h * h * inv_hr) * k.gradient_scale;
     let gradient = [dx[0] * f, dx[1] * f, dx[2] * f];
     let vdotx = v[0] * dx[0] + v[1] * dx[1] + v[2] * dx[2];
     let mut a: Sym3 = [0.0; 6];
-    // μ and Π from one division, 1/(D ρ̄) with D = r² + 0.01 h̄², computed for every pair
-    // and kept for approaching ones (Π is then zero for the others), without a branch.
+    // μ and Π computed for every pair and kept for approaching ones (Π is then zero for
+    // the others), without a branch.
     let c_bar = 0.5 * (di.sound_speed + dj.sound_speed);
-    let rho_bar = 0.5 * (di.density + dj.density);
-    let softened = r2 + 0.01 * h * h;
-    let inv = 1.0 / (softened * rho_bar);
     let mu = if vdotx < 0.0 {
         h * vdotx * rho_bar * inv
     } else {
@@ -241,6 +342,44 @@ fn for_each_block<T: Send + Default>(
     });
 }
 
+/// What every block of a pass reads.
+#[derive(Clone, Copy)]
+struct PassInputs<'a> {
+    grid: &'a NeighbourGrid,
+    list: &'a NeighbourList,
+    entries: &'a Entries,
+    k: &'a PairConstants,
+}
+
+/// Defines `$run`, which runs the block function `$body` for an integral or fractional
+/// artificial-stress exponent.
+macro_rules! pass_variants {
+    ($body:ident, $run:ident, $sum:ty $(, $extra:ident: $extra_ty:ty)*) => {
+        fn $run<K: Kernel>(
+            first: usize,
+            sums: &mut [$sum],
+            pass: &PassInputs<'_>,
+            integral: bool,
+            $($extra: $extra_ty,)*
+        ) {
+            if integral {
+                $body::<K, true>(first, sums, pass, $($extra,)*)
+            } else {
+                $body::<K, false>(first, sums, pass, $($extra,)*)
+            }
+        }
+    };
+}
+
+pass_variants!(block_deformation, run_deformation, DeformationRates);
+pass_variants!(block_acceleration, run_acceleration, ForceRates);
+pass_variants!(
+    block_work_power,
+    run_work_power,
+    f64,
+    mean_velocity: &[[f64; 3]]
+);
+
 /// The pair volumes of the velocity gradient, (Vⱼ for i, Vᵢ for j): mⱼ/ρⱼ and mᵢ/ρᵢ, or
 /// mⱼ/max(ρᵢ, ρⱼ) and mᵢ/max(ρᵢ, ρⱼ) (one division).
 #[inline(always)]
@@ -287,32 +426,39 @@ pub fn deformation_rates<K: Kernel>(
     constants: &PairConstants,
     out: &mut [DeformationRates],
 ) {
+    let pass = PassInputs {
+        grid,
+        list,
+        entries,
+        k: constants,
+    };
     for_each_block(out, list, constants, |first, sums, integral| {
-        if integral {
-            block_deformation::<K, true>(first, sums, grid, list, entries, constants)
-        } else {
-            block_deformation::<K, false>(first, sums, grid, list, entries, constants)
-        }
+        run_deformation::<K>(first, sums, &pass, integral)
     });
 }
 
-/// The deformation pass over the block of particles `first..first + sums.len()`.
+/// The deformation pass over the block of particles `first..first + sums.len()`. One
+/// loop over each row (its mutual pairs first, which also add to the partner), so that
+/// the pair code is inlined once and the row's sums stay in registers.
 #[inline(always)]
 fn block_deformation<K: Kernel, const INTEGRAL: bool>(
     first: usize,
     sums: &mut [DeformationRates],
-    grid: &NeighbourGrid,
-    list: &NeighbourList,
-    entries: &Entries,
-    k: &PairConstants,
+    pass: &PassInputs<'_>,
 ) {
+    let PassInputs {
+        grid,
+        list,
+        entries,
+        k,
+    } = *pass;
     for i in first..first + sums.len() {
         let (pi, di) = (&entries.position[i], &entries.data[i]);
-        let (mutual, one_sided) = list.row(i);
+        let mutual = list.row(i).0.len();
         let mut own = DeformationRates::default();
-        let mut visit = |s: u32| {
-            let dj = &grid.sorted_data[s as usize];
-            let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
+        for_each_pair(list.of(i), pi, di, grid, k, |n, s, geometry| {
+            let dj = &grid.sorted_data[s];
+            let p = pair_from::<K, INTEGRAL>(geometry, di, dj, k);
             let (g, v) = (p.gradient, p.relative_velocity);
             let viscous_power = -p.viscous_pressure * (v[0] * g[0] + v[1] * g[1] + v[2] * g[2]);
             let dissipation = viscous_power + 0.5 * p.artificial_stress_power();
@@ -320,16 +466,11 @@ fn block_deformation<K: Kernel, const INTEGRAL: bool>(
                 std::array::from_fn(|a| std::array::from_fn(|b| v[a] * g[b]));
             let (volume_j, volume_i) = pair_volumes(k, di, dj);
             own.add_pair(&product, volume_j, dj.mass, dissipation);
-            (product, volume_i, dissipation)
-        };
-        for &s in mutual {
-            let (product, volume_i, dissipation) = visit(s);
-            let j = grid.sorted_entry[s as usize] as usize;
-            sums[j - first].add_pair(&product, volume_i, di.mass, dissipation);
-        }
-        for &s in one_sided {
-            visit(s);
-        }
+            if n < mutual {
+                let j = grid.sorted_entry[s] as usize;
+                sums[j - first].add_pair(&product, volume_i, di.mass, dissipation);
+            }
+        });
         sums[i - first].add(&own);
     }
     for o in sums.iter_mut() {
@@ -348,12 +489,14 @@ pub fn work_power<K: Kernel>(
     mean_velocity: &[[f64; 3]],
     out: &mut [f64],
 ) {
+    let pass = PassInputs {
+        grid,
+        list,
+        entries,
+        k: constants,
+    };
     for_each_block(out, list, constants, |first, sums, integral| {
-        if integral {
-            block_work_power::<K, true>(first, sums, grid, list, entries, constants, mean_velocity)
-        } else {
-            block_work_power::<K, false>(first, sums, grid, list, entries, constants, mean_velocity)
-        }
+        run_work_power::<K>(first, sums, &pass, integral, mean_velocity)
     });
 }
 
@@ -366,27 +509,30 @@ fn work_share(stress_term: &Sym3, half_e: &Sym3, gradient: &[f64; 3], v: &[f64; 
     v[0] * ag[0] + v[1] * ag[1] + v[2] * ag[2]
 }
 
-/// The work pass over the block of particles `first..first + sums.len()`.
-#[allow(clippy::too_many_arguments)]
+/// The work pass over the block of particles `first..first + sums.len()` (one loop per
+/// row, as [`block_deformation`]).
 #[inline(always)]
 fn block_work_power<K: Kernel, const INTEGRAL: bool>(
     first: usize,
     sums: &mut [f64],
-    grid: &NeighbourGrid,
-    list: &NeighbourList,
-    entries: &Entries,
-    k: &PairConstants,
+    pass: &PassInputs<'_>,
     mean_velocity: &[[f64; 3]],
 ) {
+    let PassInputs {
+        grid,
+        list,
+        entries,
+        k,
+    } = *pass;
     for i in first..first + sums.len() {
         let (pi, di) = (&entries.position[i], &entries.data[i]);
         let vi = mean_velocity[i];
-        let (mutual, one_sided) = list.row(i);
+        let mutual = list.row(i).0.len();
         let mut own = 0.0;
-        let mut visit = |s: u32| {
-            let dj = &grid.sorted_data[s as usize];
-            let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
-            let vj = mean_velocity[grid.sorted_entry[s as usize] as usize];
+        for_each_pair(list.of(i), pi, di, grid, k, |n, s, geometry| {
+            let dj = &grid.sorted_data[s];
+            let p = pair_from::<K, INTEGRAL>(geometry, di, dj, k);
+            let vj = mean_velocity[grid.sorted_entry[s] as usize];
             let v = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
             let mut half_e = p.artificial_stress;
             for c in 0..3 {
@@ -394,16 +540,11 @@ fn block_work_power<K: Kernel, const INTEGRAL: bool>(
             }
             let half_e = half_e.map(|e| 0.5 * e);
             own -= dj.mass * work_share(&di.stress_term, &half_e, &p.gradient, &v);
-            (dj, half_e, p.gradient, v)
-        };
-        for &s in mutual {
-            let (dj, half_e, gradient, v) = visit(s);
-            let j = grid.sorted_entry[s as usize] as usize;
-            sums[j - first] -= di.mass * work_share(&dj.stress_term, &half_e, &gradient, &v);
-        }
-        for &s in one_sided {
-            visit(s);
-        }
+            if n < mutual {
+                let j = grid.sorted_entry[s] as usize;
+                sums[j - first] -= di.mass * work_share(&dj.stress_term, &half_e, &p.gradient, &v);
+            }
+        });
         sums[i - first] += own;
     }
 }
@@ -416,12 +557,14 @@ pub fn accelerations<K: Kernel>(
     constants: &PairConstants,
     out: &mut [ForceRates],
 ) {
+    let pass = PassInputs {
+        grid,
+        list,
+        entries,
+        k: constants,
+    };
     for_each_block(out, list, constants, |first, sums, integral| {
-        if integral {
-            block_acceleration::<K, true>(first, sums, grid, list, entries, constants)
-        } else {
-            block_acceleration::<K, false>(first, sums, grid, list, entries, constants)
-        }
+        run_acceleration::<K>(first, sums, &pass, integral)
     });
 }
 
@@ -448,23 +591,27 @@ impl ForceRates {
     }
 }
 
-/// The force pass over the block of particles `first..first + sums.len()`.
+/// The force pass over the block of particles `first..first + sums.len()` (one loop per
+/// row, as [`block_deformation`]).
 #[inline(always)]
 fn block_acceleration<K: Kernel, const INTEGRAL: bool>(
     first: usize,
     sums: &mut [ForceRates],
-    grid: &NeighbourGrid,
-    list: &NeighbourList,
-    entries: &Entries,
-    k: &PairConstants,
+    pass: &PassInputs<'_>,
 ) {
+    let PassInputs {
+        grid,
+        list,
+        entries,
+        k,
+    } = *pass;
     for i in first..first + sums.len() {
         let (pi, di) = (&entries.position[i], &entries.data[i]);
-        let (mutual, one_sided) = list.row(i);
+        let mutual = list.row(i).0.len();
         let mut own = ForceRates::default();
-        let mut visit = |s: u32| {
-            let dj = &grid.sorted_data[s as usize];
-            let p = pair::<K, INTEGRAL>(pi, di, &grid.sorted_position[s as usize], dj, k);
+        for_each_pair(list.of(i), pi, di, grid, k, |n, s, geometry| {
+            let dj = &grid.sorted_data[s];
+            let p = pair_from::<K, INTEGRAL>(geometry, di, dj, k);
             let heating = p.artificial_stress_power();
             let mut a = p.artificial_stress;
             for c in 0..3 {
@@ -475,16 +622,11 @@ fn block_acceleration<K: Kernel, const INTEGRAL: bool>(
             }
             let ag = sym_times(&a, &p.gradient);
             own.add_pair(&ag, dj.mass, heating, p.mu);
-            (ag, heating, p.mu)
-        };
-        for &s in mutual {
-            let (ag, heating, mu) = visit(s);
-            let j = grid.sorted_entry[s as usize] as usize;
-            sums[j - first].add_pair(&ag.map(|f| -f), di.mass, heating, mu);
-        }
-        for &s in one_sided {
-            visit(s);
-        }
+            if n < mutual {
+                let j = grid.sorted_entry[s] as usize;
+                sums[j - first].add_pair(&ag.map(|f| -f), di.mass, heating, p.mu);
+            }
+        });
         sums[i - first].add(&own);
     }
 }
