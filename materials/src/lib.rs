@@ -13,5 +13,5 @@ pub mod tensor;
 
 pub use eos::{Eos, EosState, MieGruneisen};
 pub use material::{Failure, Heating, Material, MaterialError, Spall, StressPoint};
-pub use strength::{JohnsonCook, Strength};
+pub use strength::{JohnsonCook, RateMeasure, Strength};
 pub use tensor::{Sym3, VelocityGradient};

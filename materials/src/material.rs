@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::tensor::{deviator, double_dot, largest_eigenvalue, spin_commutator, symmetric_part};
-use crate::{Eos, EosState, Strength, Sym3, VelocityGradient};
+use crate::{Eos, EosState, RateMeasure, Strength, Sym3, VelocityGradient};
 
 /// Spall / tensile failure model.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -194,6 +194,19 @@ pub struct Material {
     /// Where the temperature comes from ([`Heating::InternalEnergy`] by default).
     #[serde(default)]
     pub heating: Heating,
+    /// Taylor–Quinney coefficient β (–): the fraction of the plastic work that becomes
+    /// heat under [`Heating::PlasticWork`], `ΔT = β σy Δε̄p / (ρ cp)` (Taylor & Quinney
+    /// 1934, "The latent energy remaining in a metal after cold working", Proc. R. Soc.
+    /// A 143; 0.9 is the usual value for steels). 1 by default (all plastic work to heat).
+    /// [`Heating::InternalEnergy`] and [`Heating::ThermalEnergy`] take the temperature
+    /// from the internal energy, which holds all the plastic work; they accept only β = 1.
+    #[serde(default = "full_conversion")]
+    pub taylor_quinney: f64,
+}
+
+/// The default Taylor–Quinney coefficient: all plastic work to heat.
+fn full_conversion() -> f64 {
+    1.0
 }
 
 /// A material parameter that is out of its physical range.
@@ -285,9 +298,23 @@ impl Material {
     /// Mie–Grüneisen C > 0, S1, γ0 ≥ 0, S2, S3, a finite; linear K > 0; Johnson–Cook
     /// A, B, C ≥ 0, n, m, ε̇0 > 0; elastic–perfectly plastic σy ≥ 0; spall cut-off < 0;
     /// failure strain > 0; Johnson–Cook damage D1, D2, D4 ≥ 0, D1 + D2 > 0, D3 finite,
-    /// D5 > −1, ε̇0 > 0.
+    /// D5 > −1, ε̇0 > 0; Taylor–Quinney 0 ≤ β ≤ 1, and β = 1 unless the heating is
+    /// `plastic_work`.
     pub fn validate(&self) -> Result<(), MaterialError> {
         positive(self.density, "density", "kg/m³")?;
+        check(
+            (0.0..=1.0).contains(&self.taylor_quinney),
+            "taylor_quinney",
+            &format!("must lie in [0, 1] (–), got {}", self.taylor_quinney),
+        )?;
+        check(
+            self.taylor_quinney == 1.0 || self.heating == Heating::PlasticWork,
+            "taylor_quinney",
+            &format!(
+                "{} needs heating = \"plastic_work\": the other heatings take the temperature from the internal energy, which holds all the plastic work",
+                self.taylor_quinney
+            ),
+        )?;
         match self.strength {
             Strength::Hydrodynamic => non_negative(self.shear_modulus, "shear_modulus", "Pa")?,
             _ => positive(self.shear_modulus, "shear_modulus", "Pa")?,
@@ -496,14 +523,15 @@ impl Material {
     ///    [`Heating::PlasticWork`] keeps the carried T (raised in step 6).
     ///    `T* = (T − T0)/(Tm − T0) ≥ 0`.
     /// 4. Yield stress σy: Johnson–Cook `flow_stress(ε̄p, √(2/3 D′:D′), T*)` at the start-of-
-    ///    step ε̄p; elastic–perfectly plastic: constant; elastic: never yields (S = S*);
+    ///    step ε̄p (with [`RateMeasure::Plastic`] at the step's plastic rate Δε̄p/dt instead,
+    ///    [`crate::JohnsonCook::plastic_rate_increment`]); elastic–perfectly plastic: constant; elastic: never yields (S = S*);
     ///    hydrodynamic: S = 0. Molten (T* ≥ 1, any strength) or failed (spall) points get
     ///    S = 0 and no plastic increment.
     /// 5. Radial return (Wilkins 1964, "Calculation of elastic-plastic flow", Methods in
     ///    Computational Physics 3): if `J2eq = √(3/2 S*:S*) > σy`, `S = S*·σy/J2eq` and
     ///    `Δε̄p = (J2eq − σy)/(3G)`; else `S = S*`.
-    /// 6. [`Heating::PlasticWork`]: `T += σy·Δε̄p/(ρ cp)` (adiabatic, all plastic work to
-    ///    heat).
+    /// 6. [`Heating::PlasticWork`]: `T += β·σy·Δε̄p/(ρ cp)` (adiabatic, the
+    ///    Taylor–Quinney fraction β of the plastic work to heat).
     /// 7. Damage ([`Failure`]): `D += Δε̄p/ε_f` with ε_f at `pressure` (Pa, the point's
     ///    last pressure, compression positive) and σ_eq = σy; at D ≥ 1 the point fails
     ///    for good and S = 0 (the plastic work of the step is still returned).
@@ -546,15 +574,26 @@ impl Material {
         }
         let trial = deviator(&trial);
 
-        let rate = (2.0 / 3.0 * double_dot(&d_dev, &d_dev)).sqrt();
+        let j2eq = (1.5 * double_dot(&trial, &trial)).sqrt();
+        let mut rate = (2.0 / 3.0 * double_dot(&d_dev, &d_dev)).sqrt();
         let yield_stress = match &self.strength {
+            Strength::JohnsonCook(jc) if jc.rate == RateMeasure::Plastic => {
+                let increment = jc.plastic_rate_increment(
+                    j2eq,
+                    self.shear_modulus,
+                    dt,
+                    point.plastic_strain,
+                    t_star,
+                );
+                rate = increment / dt;
+                jc.flow_stress(point.plastic_strain, rate, t_star)
+            }
             Strength::JohnsonCook(jc) => jc.flow_stress(point.plastic_strain, rate, t_star),
             Strength::ElasticPerfectlyPlastic { yield_stress } => *yield_stress,
             Strength::Elastic => f64::INFINITY,
             Strength::Hydrodynamic => 0.0, // handled above
         };
 
-        let j2eq = (1.5 * double_dot(&trial, &trial)).sqrt();
         if j2eq > yield_stress {
             let scale = yield_stress / j2eq;
             for (si, ti) in point.deviatoric.iter_mut().zip(trial) {
@@ -564,7 +603,7 @@ impl Material {
             point.plastic_strain += d_eps;
             let work = yield_stress * d_eps / density;
             if self.heating == Heating::PlasticWork {
-                point.temperature += work / self.specific_heat;
+                point.temperature += self.taylor_quinney * work / self.specific_heat;
             }
             if let Some(strain) = self
                 .failure

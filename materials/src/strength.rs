@@ -19,6 +19,22 @@ pub struct JohnsonCook {
     /// Reference strain rate ε̇0 (1/s).
     #[serde(default = "unit_rate")]
     pub reference_strain_rate: f64,
+    /// Which strain rate ε̇ the rate factor takes ([`RateMeasure::Total`] by default).
+    #[serde(default)]
+    pub rate: RateMeasure,
+}
+
+/// The strain rate of the Johnson–Cook rate factor.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RateMeasure {
+    /// The total deviatoric strain rate `√(2/3 D′:D′)` of the step (elastic and plastic).
+    #[default]
+    Total,
+    /// The plastic strain rate `Δε̄p/Δt` of the step, solved with the radial return
+    /// (Abaqus's and LS-DYNA's reading of Johnson & Cook); see
+    /// [`JohnsonCook::plastic_rate_increment`].
+    Plastic,
 }
 
 fn unit_rate() -> f64 {
@@ -83,6 +99,57 @@ impl JohnsonCook {
         };
         hardening * rate * thermal
     }
+
+    /// The plastic increment Δε̄p (–) of a radial return whose yield stress takes the
+    /// plastic strain rate Δε̄p/Δt ([`RateMeasure::Plastic`]): the root of
+    ///
+    /// ```text
+    /// f(Δ) = J2eq − 3G Δ − σ0 (1 + C ln max(Δ/(Δt ε̇0), 1)) = 0,   σ0 = (A + B ε̄pⁿ)(1 − T*ᵐ)
+    /// ```
+    ///
+    /// with J2eq the von Mises stress of the elastic trial (Pa), G the shear modulus (Pa),
+    /// `dt` the step (s), ε̄p the start-of-step plastic strain (explicit hardening, as
+    /// the total-rate return). f decreases and is convex in Δ: below `Δt ε̇0` the factor
+    /// is 1 and the root is `(J2eq − σ0)/(3G)`; above it Newton's iteration from
+    /// `Δt ε̇0` climbs to the root from the left without overshoot. 0 when J2eq ≤ σ0.
+    pub fn plastic_rate_increment(
+        &self,
+        trial_von_mises: f64,
+        shear_modulus: f64,
+        dt: f64,
+        plastic_strain: f64,
+        homologous_temperature: f64,
+    ) -> f64 {
+        let static_yield = self.flow_stress(plastic_strain, 0.0, homologous_temperature);
+        let three_g = 3.0 * shear_modulus;
+        let f = |increment: f64| {
+            trial_von_mises
+                - three_g * increment
+                - static_yield
+                    * (1.0
+                        + self.c
+                            * (increment / (dt * self.reference_strain_rate))
+                                .max(1.0)
+                                .ln())
+        };
+        let threshold = dt * self.reference_strain_rate;
+        if trial_von_mises <= static_yield {
+            return 0.0;
+        }
+        if f(threshold) <= 0.0 || self.c == 0.0 {
+            return (trial_von_mises - static_yield) / three_g;
+        }
+        let mut increment = threshold;
+        for _ in 0..50 {
+            let slope = -three_g - static_yield * self.c / increment;
+            let next = increment - f(increment) / slope;
+            if next - increment <= 1e-15 * next {
+                return next;
+            }
+            increment = next;
+        }
+        increment
+    }
 }
 
 #[cfg(test)]
@@ -98,7 +165,30 @@ mod tests {
             c: 0.002,
             m: 1.34,
             reference_strain_rate: 1.0,
+            rate: RateMeasure::Total,
         }
+    }
+
+    /// The plastic-rate return lands on the surface of its own rate: after the
+    /// increment Δ the stress J2eq − 3GΔ equals σy at ε̇ = Δ/Δt.
+    #[test]
+    fn the_plastic_rate_return_is_consistent_with_its_rate() {
+        let jc = JohnsonCook {
+            c: 0.025,
+            ..al6061()
+        };
+        let (g, dt) = (27.6e9, 1e-8);
+        for trial in [380e6, 400e6, 900e6, 3e9] {
+            let d = jc.plastic_rate_increment(trial, g, dt, 0.2, 0.1);
+            let stress = trial - 3.0 * g * d;
+            let yield_at_rate = jc.flow_stress(0.2, d / dt, 0.1);
+            assert!(d > 0.0, "{trial}: {d}");
+            assert!(
+                (stress - yield_at_rate).abs() <= 1e-9 * yield_at_rate,
+                "{trial}: {stress} vs {yield_at_rate}"
+            );
+        }
+        assert_eq!(jc.plastic_rate_increment(100e6, g, dt, 0.2, 0.1), 0.0);
     }
 
     #[test]

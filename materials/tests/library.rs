@@ -6,7 +6,13 @@ use hvi_materials::{Eos, Heating, Material, MieGruneisen, Spall, Strength};
 #[test]
 fn library_parses_and_every_material_validates() {
     let lib = common::library();
-    for name in ["Al6061-T6", "Al6061-T6-elastic", "Al2024-T3", "OFHC-Cu"] {
+    for name in [
+        "Al6061-T6",
+        "Al6061-T6-elastic",
+        "Al2024-T3",
+        "OFHC-Cu",
+        "42CrMo4",
+    ] {
         let m = lib.get(name).unwrap_or_else(|| panic!("{name} missing"));
         assert!(!m.source.trim().is_empty(), "{name}: empty source");
         m.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -14,6 +20,25 @@ fn library_parses_and_every_material_validates() {
     for (name, m) in &lib {
         m.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
     }
+}
+
+/// Only 42CrMo4 converts less than all the plastic work to heat; the others take their
+/// temperature from the internal energy (β = 1 by default).
+#[test]
+fn the_taylor_quinney_coefficients_of_the_library() {
+    let lib = common::library();
+    for (name, m) in &lib {
+        let expected = if name == "42CrMo4" { 0.9 } else { 1.0 };
+        assert_eq!(m.taylor_quinney, expected, "{name}");
+    }
+    let steel = &lib["42CrMo4"];
+    assert_eq!(steel.heating, Heating::PlasticWork);
+    let (e, nu) = (steel.youngs_modulus.unwrap(), steel.poissons_ratio.unwrap());
+    let Eos::Linear { bulk_modulus } = steel.eos else {
+        panic!("linear EOS expected")
+    };
+    assert!((bulk_modulus - e / (3.0 * (1.0 - 2.0 * nu))).abs() < 1e-6 * bulk_modulus);
+    assert!((steel.shear_modulus - e / (2.0 * (1.0 + nu))).abs() < 1e-6 * steel.shear_modulus);
 }
 
 #[test]

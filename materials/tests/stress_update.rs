@@ -145,6 +145,40 @@ fn plastic_step_lands_on_the_surface_with_wilkins_increment() {
     );
 }
 
+/// Taylor–Quinney: the same plastic step heats a β = 0.9 point by 0.9 of what it heats
+/// a β = 1 point, and does not change the stress or the plastic work.
+#[test]
+fn the_taylor_quinney_fraction_of_the_plastic_work_heats() {
+    let mut full = al6061();
+    full.heating = Heating::PlasticWork;
+    let partial = Material {
+        taylor_quinney: 0.9,
+        ..full.clone()
+    };
+    partial
+        .validate()
+        .expect("β = 0.9 with plastic-work heating");
+    let l = [[-1e5, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]];
+    let (mut p, mut q) = (full.initial_point(), partial.initial_point());
+    let w_full = full.update_deviatoric(&mut p, &l, 1e-6, full.density, 0.0, 0.0);
+    let w_partial = partial.update_deviatoric(&mut q, &l, 1e-6, full.density, 0.0, 0.0);
+    assert!(w_full > 0.0);
+    assert_eq!((w_full, p.deviatoric), (w_partial, q.deviatoric));
+    let rise = |point: &StressPoint| point.temperature - full.reference_temperature;
+    assert!((rise(&q) - 0.9 * rise(&p)).abs() <= 1e-12 * rise(&p));
+    // The internal-energy heatings take all the plastic work: β ≠ 1 is refused.
+    let refused = Material {
+        heating: Heating::InternalEnergy,
+        ..partial.clone()
+    };
+    assert_eq!(refused.validate().unwrap_err().key, "taylor_quinney");
+    let out_of_range = Material {
+        taylor_quinney: 1.2,
+        ..partial
+    };
+    assert_eq!(out_of_range.validate().unwrap_err().key, "taylor_quinney");
+}
+
 #[test]
 fn molten_points_carry_no_deviatoric_stress() {
     let m = al6061();
