@@ -13,7 +13,10 @@ use std::collections::BTreeMap;
 use hvi_case::{Axis, DebrisCloudSettings, LoadedCase, MetricsSettings, Shape};
 
 use crate::ParticleView;
-use crate::metrics::debris::{DebrisCloudMetrics, PlateGeometry, debris_cloud, front_speed_km_s};
+use crate::metrics::debris::{
+    DEBRIS_CLOUD_MEAN_FRONT_VELOCITY_KM_S, DebrisCloudMetrics, PlateGeometry, debris_cloud,
+    front_speed_km_s, mean_front_speed_km_s,
+};
 use crate::metrics::sensitivity::{SensitivityTable, sensitivity};
 use crate::metrics::shock::ShockTracker;
 use crate::metrics::wave::WaveTracker;
@@ -119,6 +122,9 @@ pub enum Measurement {
         previous: Option<Box<DebrisCloudMetrics>>,
         /// The cloud, crater and their sensitivity at the measurement time.
         at_measure: Option<Box<(DebrisCloudMetrics, SensitivityTable)>>,
+        /// Time of first contact (s), from which the mean front speed counts.
+        #[serde(default)]
+        contact_s: f64,
     },
     /// The shock of a flyer plate (`shock`).
     Shock(ShockTracker),
@@ -163,13 +169,17 @@ pub fn whipple_tracker(case: &LoadedCase) -> Result<Option<WhippleTracker>, Setu
             spacing: case.part_spacing(i),
         }
     };
-    Ok(Some(WhippleTracker::new(
-        m.clone(),
-        plate(bi),
-        plate(wi),
-        [pi as u16, bi as u16, wi as u16],
-        symmetry_fraction(case, m.axis, centre),
-    )))
+    let [lo, hi] = axial_extent(&c.parts[pi].shape, m.axis);
+    Ok(Some(
+        WhippleTracker::new(
+            m.clone(),
+            plate(bi),
+            plate(wi),
+            [pi as u16, bi as u16, wi as u16],
+            symmetry_fraction(case, m.axis, centre),
+        )
+        .with_projectile_diameter(hi - lo),
+    ))
 }
 
 impl Measurement {
@@ -205,6 +215,7 @@ impl Measurement {
                     fraction,
                     previous: None,
                     at_measure: None,
+                    contact_s: contact,
                 };
                 (measurement, contact)
             }
@@ -300,6 +311,7 @@ impl Measurement {
             fraction,
             previous,
             at_measure: None,
+            ..
         } = self
         {
             *previous = Some(Box::new(debris_cloud(view, geometry, settings, *fraction)));
@@ -334,11 +346,16 @@ impl Measurement {
             Measurement::Debris {
                 previous,
                 at_measure,
+                geometry,
+                contact_s,
                 ..
             } => {
                 if let Some(measured) = at_measure {
                     let (m, table) = measured.as_ref();
                     metrics.extend(m.to_map());
+                    if let Some(v) = mean_front_speed_km_s(m, geometry, *contact_s) {
+                        metrics.insert(DEBRIS_CLOUD_MEAN_FRONT_VELOCITY_KM_S.to_owned(), v);
+                    }
                     report.add_debris_details(m);
                     report.sensitivity = Some(table.clone());
                     if let Some(v) = previous.as_ref().and_then(|p| front_speed_km_s(p, m)) {

@@ -64,6 +64,8 @@ use crate::ParticleView;
 pub const DEBRIS_CLOUD_LENGTH_MM: &str = "debris_cloud_length_mm";
 /// Metric name: mass-weighted mean axial velocity of the debris at the cloud front (km/s).
 pub const DEBRIS_CLOUD_FRONT_VELOCITY_KM_S: &str = "debris_cloud_front_velocity_km_s";
+/// The front's mean speed since first contact, see [`mean_front_speed_km_s`] (km/s).
+pub const DEBRIS_CLOUD_MEAN_FRONT_VELOCITY_KM_S: &str = "debris_cloud_mean_front_velocity_km_s";
 /// Metric name: twice the radial mass quantile of the debris at `1 − tail_fraction` (mm).
 pub const DEBRIS_CLOUD_MAX_DIAMETER_MM: &str = "debris_cloud_max_diameter_mm";
 /// Metric name: share of the debris mass with axial velocity above 0.9 · v_impact (–).
@@ -277,6 +279,24 @@ pub fn front_speed_km_s(earlier: &DebrisCloudMetrics, later: &DebrisCloudMetrics
     let dz = later.z_front_m? - earlier.z_front_m?;
     (dt != 0.0)
         .then(|| dz / dt * 1e-3)
+        .filter(|v| v.is_finite())
+}
+
+/// The cloud front's mean speed since first contact (km/s): its travel from the plate's
+/// front face, where the projectile's nose touched it, over the time since contact,
+/// `(z_front − z_front_face) / (t − t_contact)`. It sits beside the front velocity
+/// (the speed of the material at the front at the measurement time), which an
+/// experiment's front speed may be either of; a front that decelerates leaves the mean
+/// above it. `None` without a front or at or before contact.
+pub fn mean_front_speed_km_s(
+    m: &DebrisCloudMetrics,
+    geometry: &PlateGeometry,
+    contact_s: f64,
+) -> Option<f64> {
+    let elapsed = m.time_s - contact_s;
+    let travel = m.z_front_m? - geometry.front_face;
+    (elapsed > 0.0)
+        .then(|| travel / elapsed * 1e-3)
         .filter(|v| v.is_finite())
 }
 

@@ -308,6 +308,26 @@ fn front_speed_from_two_measurements() {
     assert_relative_eq!(front_speed_km_s(&a, &b).unwrap(), 4.0, epsilon = 1e-9);
 }
 
+/// Sibeaud's 81.1 mm at 16 µs behind a 2 mm plate: the front has travelled 83.1 mm
+/// from the impacted face since contact, 5.19 km/s on average, whatever the front's
+/// material moves at when measured (here 4.8 km/s).
+#[test]
+fn the_mean_front_speed_counts_from_the_impacted_face_at_contact() {
+    let g = geometry(1e-4, 1.0);
+    let mut p = Particles::default();
+    for i in 0..1000 {
+        let z = 2e-3 + 81.1e-3 * (i as f64 + 0.5) / 1000.0;
+        p.push(0, [0.0, 0.0, z], [0.0, 0.0, 4800.0], 1e-6, 1e-4);
+    }
+    p.time = 16.5e-6;
+    let m = debris_cloud(&p.view(), &g, &settings(), 1.0);
+    let z_front = m.z_front_m.unwrap();
+    let mean = mean_front_speed_km_s(&m, &g, 0.5e-6).unwrap();
+    assert_relative_eq!(mean, z_front / 16e-6 * 1e-3, max_relative = 1e-12);
+    assert!(mean > 5.18 && mean < 5.2, "{mean}");
+    assert!(mean_front_speed_km_s(&m, &g, 16.5e-6).is_none());
+}
+
 #[test]
 fn validate_rejects_bad_geometry() {
     let g = geometry(1e-4, 1.0);

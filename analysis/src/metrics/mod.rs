@@ -3,6 +3,7 @@
 //!
 //! - [`debris`]: debris-cloud length, front velocity, maximum diameter, crater/hole
 //!   diameters, mass–velocity distribution.
+//! - [`leading`]: who holds the mass at a Whipple primary cloud's front on the axis.
 //! - [`sensitivity`](mod@sensitivity): those metrics and the Whipple holes under their
 //!   settings halved and doubled.
 //! - [`shock`]: plateau pressure and shock speed of the symmetric flyer-plate problem.
@@ -14,6 +15,7 @@
 //! ascending order (`z` → `(x, y)`, `x` → `(y, z)`, `y` → `(x, z)`); see [`plane_axes`].
 
 pub mod debris;
+pub mod leading;
 mod pieces;
 pub mod sensitivity;
 pub mod shock;

@@ -31,6 +31,8 @@
 //!   are reported. Momentum bounds the second: a plug of bumper of the sphere's
 //!   cross-section, carried along, holds the pair at v / (1 + 3t/2d), 0.81 v for a 5 mm
 //!   sphere on 0.8 mm.
+//! - The leading mass of the primary cloud, at the same frame (see [`super::leading`]):
+//!   `projectile_leading_mass_fraction` and `bumper_film_thickness_mm`.
 //! - Secondary cloud: the material behind the rear wall's rear face at the last
 //!   frame: `secondary_mass_fraction_above_90pct_velocity`.
 //! - Hole growth: `rear_wall_hole_final_time_us`, the first frame time from which the
@@ -47,6 +49,7 @@ use serde::{Deserialize, Serialize};
 use super::debris::{
     CraterMetrics, FAST_VELOCITY_FRACTION, PlateGeometry, crater_of_part, projected_hole_of_part,
 };
+use super::leading::{AXIS_RADIUS_FRACTION, AxisSample, LeadingMass};
 use super::sensitivity::{
     ParameterSensitivity, SensitivityTable, SensitivityValues, add_hole_sensitivity,
 };
@@ -91,6 +94,10 @@ pub struct PrimaryCloud {
     /// Mass-weighted mean axial velocity of the projectile's material in the cloud (m/s).
     #[serde(default)]
     pub projectile_velocity_m_s: Option<f64>,
+    /// Who holds the mass at the cloud's front on the axis (none without a projectile
+    /// diameter, see [`WhippleTracker::with_projectile_diameter`]).
+    #[serde(default)]
+    pub leading: LeadingMass,
 }
 
 /// Gathers the Whipple metrics over the frames of a run.
@@ -112,6 +119,9 @@ pub struct WhippleTracker {
     /// [`WhippleTracker::measure_sensitivity`] last took.
     #[serde(default)]
     hole_sensitivity: SensitivityTable,
+    /// The projectile's diameter (m), which sets the on-axis radius of the leading mass.
+    #[serde(default)]
+    projectile_diameter: Option<f64>,
 }
 
 /// Share of the mass of `(axial velocity, mass)` samples above `limit`.
@@ -151,7 +161,15 @@ impl WhippleTracker {
             arrived: false,
             secondary_fast_fraction: None,
             hole_sensitivity: SensitivityTable::default(),
+            projectile_diameter: None,
         }
+    }
+
+    /// Measures the leading mass on the axis within a quarter of `diameter` (m, the
+    /// projectile's diameter) of the impact point.
+    pub fn with_projectile_diameter(mut self, diameter: f64) -> Self {
+        self.projectile_diameter = Some(diameter).filter(|d| d.is_finite() && *d > 0.0);
+        self
     }
 
     fn crater_settings(&self) -> DebrisCloudSettings {
@@ -194,6 +212,9 @@ impl WhippleTracker {
         let mut primary_projectile = Vec::new();
         let mut by_part: [Vec<(f64, f64)>; 2] = [Vec::new(), Vec::new()];
         let mut secondary = Vec::new();
+        let mut on_axis = Vec::new();
+        let axis_radius = self.projectile_diameter.map(|d| AXIS_RADIUS_FRACTION * d);
+        let [u, w] = super::plane_axes(self.settings.axis);
         for i in 0..view.len() {
             let (z, v, m) = (view.position[i][a], view.velocity[i][a], view.mass[i]);
             if !(z.is_finite() && v.is_finite() && m.is_finite() && m > 0.0) {
@@ -202,10 +223,18 @@ impl WhippleTracker {
             if z <= gap_start {
                 continue;
             }
-            if view.part[i] == self.projectile_part {
-                by_part[0].push((z, m));
-            } else if view.part[i] == self.bumper_part {
-                by_part[1].push((z, m));
+            let projectile = view.part[i] == self.projectile_part;
+            if projectile || view.part[i] == self.bumper_part {
+                by_part[usize::from(!projectile)].push((z, m));
+                let [x, y] = [view.position[i][u], view.position[i][w]];
+                let r = (x - self.bumper.center[0]).hypot(y - self.bumper.center[1]);
+                if axis_radius.is_some_and(|limit| r <= limit) {
+                    on_axis.push(AxisSample {
+                        axial: z,
+                        mass: m,
+                        projectile,
+                    });
+                }
             }
             if z < wall {
                 primary.push((v, m));
@@ -221,10 +250,14 @@ impl WhippleTracker {
             return;
         }
         let mut axial: Vec<(f64, f64)> = by_part.iter().flatten().copied().collect();
-        if weighted_quantile(&mut axial, q).is_some_and(|front| front >= wall) {
+        let front = weighted_quantile(&mut axial, q);
+        if front.is_some_and(|front| front >= wall) {
             self.arrived = true;
             return;
         }
+        let leading = front
+            .map(|front| LeadingMass::measure(front, &on_axis, self.settings.tail_fraction))
+            .unwrap_or_default();
         let [mut projectile, mut bumper] = by_part;
         let mut lead = |tail: f64| match (
             weighted_quantile(&mut projectile, 1.0 - tail),
@@ -247,6 +280,7 @@ impl WhippleTracker {
             projectile_velocity_m_s: (projectile_mass > 0.0).then(|| {
                 primary_projectile.iter().map(|s| s.0 * s.1).sum::<f64>() / projectile_mass
             }),
+            leading,
         });
     }
 
@@ -377,6 +411,14 @@ impl WhippleTracker {
                 p.projectile_fast_fraction,
             );
             put("primary_projectile_velocity_m_s", p.projectile_velocity_m_s);
+            put(
+                "projectile_leading_mass_fraction",
+                p.leading.projectile_fraction,
+            );
+            put(
+                "bumper_film_thickness_mm",
+                p.leading.film_thickness_m.map(|t| t * 1e3),
+            );
             put("primary_cloud_time_us", Some(p.time_s * 1e6));
         }
         put(
@@ -449,6 +491,29 @@ mod tests {
         let m = t.to_map();
         assert_eq!(m["primary_mass_fraction_above_90pct_velocity"], 0.25);
         assert_eq!(m["secondary_mass_fraction_above_90pct_velocity"], 1.0);
+    }
+
+    /// Within 1 mm of the front and a quarter diameter of the axis only the projectile's
+    /// particle: the bumper's ahead lies off the axis, its on-axis one far behind.
+    #[test]
+    fn the_leading_mass_counts_the_axis_within_a_millimetre_of_the_front() {
+        let mut t = tracker().with_projectile_diameter(5e-3);
+        let mut p = Particles::default();
+        p.push(0, [0.0, 0.0, 30e-3], [0.0, 0.0, 6800.0], 1e-6, 2e-4);
+        p.push(1, [2e-3, 0.0, 30.2e-3], [0.0, 0.0, 6800.0], 1e-6, 2e-4);
+        p.push(1, [0.0, 0.0, 25e-3], [0.0, 0.0, 3000.0], 3e-6, 2e-4);
+        p.time = 4e-6;
+        t.record(&p.view());
+        let m = t.to_map();
+        assert_eq!(m["projectile_leading_mass_fraction"], 1.0);
+        assert_eq!(m["bumper_film_thickness_mm"], 0.0);
+        let mut without = tracker();
+        without.record(&p.view());
+        assert!(
+            !without
+                .to_map()
+                .contains_key("projectile_leading_mass_fraction")
+        );
     }
 
     #[test]
