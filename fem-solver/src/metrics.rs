@@ -16,7 +16,10 @@
 //!   pressure by 2/3 Y where the material still has strength).
 //! * `taylor_bar`: `final_length_mm` = axial extent of the part; `footprint_diameter_mm`
 //!   = twice the largest radial distance, from the bar axis, of the nodes that started
-//!   on the impact face; `hourglass_to_internal_pct` = 100 · hourglass / internal energy.
+//!   on the impact face; `hourglass_to_internal_pct` = 100 · hourglass / internal energy;
+//!   `max_plastic_strain` = the largest effective plastic strain ε̄p of the part's
+//!   elements (one-point elements: the element value, no extrapolation to the nodes);
+//!   `max_temperature_c` = their largest temperature (°C, T − 273.15 K).
 use std::collections::BTreeMap;
 
 use hvi_case::fem::MeshSource;
@@ -367,6 +370,10 @@ impl Recorder {
                     .insert("final_length_mm".into(), (hi - lo) * 1e3);
                 out.metrics
                     .insert("footprint_diameter_mm".into(), 2.0 * r * 1e3);
+                let (strain, temperature) = part_extremes(solver, t.part);
+                out.metrics.insert("max_plastic_strain".into(), strain);
+                out.metrics
+                    .insert("max_temperature_c".into(), temperature - 273.15);
                 if let Some(st) = solver.energy_state()
                     && st.internal > 0.0
                 {
@@ -482,6 +489,21 @@ fn peak(samples: &[(f64, f64)]) -> Option<(f64, f64)> {
     }
     let dt = -b / (2.0 * a);
     Some((t1 + dt, y1 + b * dt + a * dt * dt))
+}
+
+/// The largest effective plastic strain (–) and temperature (K) of the elements of
+/// `part` that are not eroded.
+fn part_extremes(solver: &FemSolver, part: usize) -> (f64, f64) {
+    let parts = solver.element_parts();
+    let eroded = solver.element_eroded();
+    solver
+        .element_points()
+        .iter()
+        .enumerate()
+        .filter(|&(e, _)| parts[e] as usize == part && !eroded[e])
+        .fold((0.0, f64::NEG_INFINITY), |(strain, temperature), (_, p)| {
+            (strain.max(p.plastic_strain), temperature.max(p.temperature))
+        })
 }
 
 #[cfg(test)]
