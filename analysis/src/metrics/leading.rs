@@ -5,6 +5,9 @@
 //!   (r ≤ d/4 from the impact axis, d the projectile's diameter) at or ahead of
 //!   `F − 1 mm`, the projectile's share of the mass; F is the front of the whole primary
 //!   cloud, its `1 − tail_fraction` axial mass quantile (0.1 % by default), all radii.
+//!   Absent when no on-axis material lies in that slice: at the coarse 0.4 mm spacing
+//!   of whipple-7.1 the front at 8 µs is bumper material off the axis, 7 mm ahead of
+//!   the on-axis material (docs/bench/whipple-projectile-lead.md).
 //! - `bumper_film_thickness_mm`: how far the bumper's material on the axis runs ahead of
 //!   the projectile's there, `max(0, F_b − F_p)` with F_b and F_p the same mass quantile
 //!   of each part's on-axis material; 0 when the projectile leads on the axis.
