@@ -4,15 +4,17 @@
 //!   reads. The SPH solver hands one out of its snapshots; the coupler builds one from
 //!   the particles and the FE material of a coupled run, so both measure alike.
 //! - [`metrics`]: the case metrics as pure functions and trackers over a view (debris
-//!   cloud and crater, Whipple holes and clouds, flyer-plate shock, elastic wave,
-//!   their sensitivity to the metric settings).
+//!   cloud and crater, Whipple holes and clouds, the rear wall's verdict beside the
+//!   BLE's, the fragments of a cloud, flyer-plate shock, elastic wave, their
+//!   sensitivity to the metric settings).
 //! - [`measurement`]: the measurement a case's `[metrics]` asks for, taken at the
 //!   frames and the measurement time of a run ([`Measurement`]), and the
 //!   [`whipple_tracker`] of a Whipple shield.
 //! - [`report`]: `metrics.json` ([`MetricsReport`]) and `report.md`.
 //!
-//! The crate knows no solver: it depends on the case schema only, and the solvers and
-//! the coupler depend on it.
+//! The crate knows no solver: it depends on the case schema, the materials and the
+//! ballistic-limit equations (`hvi-ble`, for the BLE beside a Whipple run's verdict)
+//! only, and the solvers and the coupler depend on it.
 //!
 //! What is not here, and why:
 //!
@@ -32,6 +34,6 @@ pub mod metrics;
 pub mod report;
 pub mod view;
 
-pub use measurement::{Measurement, SetupError, whipple_tracker};
+pub use measurement::{Measurement, SetupError, whipple_ble_inputs, whipple_tracker};
 pub use report::MetricsReport;
 pub use view::ParticleView;

@@ -14,10 +14,12 @@ use hvi_case::{Axis, DebrisCloudSettings, LoadedCase, MetricsSettings, Shape};
 
 use crate::ParticleView;
 use crate::metrics::debris::{DebrisCloudMetrics, PlateGeometry, debris_cloud, front_speed_km_s};
+use crate::metrics::fragments::{FragmentSummary, MirrorPlane, fragments};
 use crate::metrics::sensitivity::{SensitivityTable, sensitivity};
 use crate::metrics::shock::ShockTracker;
+use crate::metrics::verdict::BleInputs;
 use crate::metrics::wave::WaveTracker;
-use crate::metrics::whipple::WhippleTracker;
+use crate::metrics::whipple::{VerdictSetup, WhippleTracker};
 use crate::report::MetricsReport;
 
 /// A case whose `[metrics]` cannot be measured as written (a part it names is missing,
@@ -119,6 +121,15 @@ pub enum Measurement {
         previous: Option<Box<DebrisCloudMetrics>>,
         /// The cloud, crater and their sensitivity at the measurement time.
         at_measure: Option<Box<(DebrisCloudMetrics, SensitivityTable)>>,
+        /// The model's symmetry planes.
+        #[serde(default)]
+        planes: Vec<MirrorPlane>,
+        /// The case's part names, by part index.
+        #[serde(default)]
+        part_names: Vec<String>,
+        /// The debris cloud's fragments at the measurement time.
+        #[serde(default)]
+        fragments: Option<Box<FragmentSummary>>,
     },
     /// The shock of a flyer plate (`shock`).
     Shock(ShockTracker),
@@ -163,13 +174,134 @@ pub fn whipple_tracker(case: &LoadedCase) -> Result<Option<WhippleTracker>, Setu
             spacing: case.part_spacing(i),
         }
     };
-    Ok(Some(WhippleTracker::new(
-        m.clone(),
-        plate(bi),
-        plate(wi),
-        [pi as u16, bi as u16, wi as u16],
-        symmetry_fraction(case, m.axis, centre),
-    )))
+    let (bumper, wall) = (plate(bi), plate(wi));
+    let setup = VerdictSetup {
+        footprint: in_plane_extent(&c.parts[wi].shape, m.axis),
+        planes: mirror_planes(case),
+        part_names: c.parts.iter().map(|p| p.name.clone()).collect(),
+        ble: ble_inputs(case, [pi, bi, wi], m.axis, &bumper, &wall),
+    };
+    Ok(Some(
+        WhippleTracker::new(
+            m.clone(),
+            bumper,
+            wall,
+            [pi as u16, bi as u16, wi as u16],
+            symmetry_fraction(case, m.axis, centre),
+        )
+        .with_verdict(setup),
+    ))
+}
+
+/// The BLE's inputs of a Whipple case (see [`whipple_tracker`]'s verdict); `Ok(None)`
+/// for other metric kinds, `Err` naming what the case lacks.
+pub fn whipple_ble_inputs(case: &LoadedCase) -> Result<Option<BleInputs>, SetupError> {
+    let c = &case.case;
+    let MetricsSettings::Whipple(m) = &c.metrics else {
+        return Ok(None);
+    };
+    let Some(tracker) = whipple_tracker(case)? else {
+        return Ok(None);
+    };
+    let [(bumper, _), (wall, _)] = tracker.plates();
+    let parts = [
+        part(case, &m.projectile)?,
+        part(case, &m.bumper)?,
+        part(case, &m.rear_wall)?,
+    ];
+    ble_inputs(case, parts, m.axis, bumper, wall)
+        .map(Some)
+        .map_err(|e| setup_error(case, e))
+}
+
+/// The in-plane extent `[min, max]` of a shape (axes as [`crate::metrics::plane_axes`]).
+fn in_plane_extent(shape: &Shape, axis: Axis) -> [[f64; 2]; 2] {
+    let others = crate::metrics::plane_axes(axis);
+    let extents = others.map(|k| {
+        let a = match k {
+            0 => Axis::X,
+            1 => Axis::Y,
+            _ => Axis::Z,
+        };
+        axial_extent(shape, a)
+    });
+    [
+        [extents[0][0], extents[1][0]],
+        [extents[0][1], extents[1][1]],
+    ]
+}
+
+/// The case's symmetry planes.
+fn mirror_planes(case: &LoadedCase) -> Vec<MirrorPlane> {
+    case.case
+        .symmetry
+        .iter()
+        .map(|s| MirrorPlane {
+            axis: s.axis.index(),
+            position: s.position,
+        })
+        .collect()
+}
+
+/// The BLE's inputs of a Whipple case: bumper and rear-wall thickness (their parts'
+/// extents along the axis) and materials, the rear wall's yield stress (Johnson–Cook A,
+/// or the constant yield stress), the gap from the bumper's rear face to the rear
+/// wall's front face, the projectile's density, speed, obliquity (the angle of its
+/// velocity to the axis) and diameter (a sphere's; other shapes: the sphere of the same
+/// volume, which the BLE, written for spheres, then only approximates).
+fn ble_inputs(
+    case: &LoadedCase,
+    [pi, bi, wi]: [usize; 3],
+    axis: Axis,
+    bumper: &PlateGeometry,
+    wall: &PlateGeometry,
+) -> Result<BleInputs, String> {
+    let c = &case.case;
+    let yield_stress = match &case.material_of(wi).strength {
+        hvi_materials::Strength::JohnsonCook(jc) => jc.a,
+        hvi_materials::Strength::ElasticPerfectlyPlastic { yield_stress } => *yield_stress,
+        _ => {
+            return Err(format!(
+                "the rear wall's material `{}` has no yield stress",
+                c.parts[wi].material
+            ));
+        }
+    };
+    let velocity = c.parts[pi].velocity;
+    let speed = velocity.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let along = velocity[axis.index()].abs();
+    let angle = if speed > 0.0 {
+        (along / speed).clamp(0.0, 1.0).acos()
+    } else {
+        0.0
+    };
+    let diameter_m = match &c.parts[pi].shape {
+        Shape::Sphere { radius, .. } => 2.0 * radius,
+        Shape::Box { min, max } => {
+            let volume: f64 = (0..3).map(|k| max[k] - min[k]).product();
+            (6.0 * volume / std::f64::consts::PI).cbrt()
+        }
+        Shape::Cylinder { radius, length, .. } => {
+            let volume = std::f64::consts::PI * radius * radius * length;
+            (6.0 * volume / std::f64::consts::PI).cbrt()
+        }
+    };
+    Ok(BleInputs {
+        shield: hvi_ble::WhippleShield {
+            bumper_thickness_m: bumper.thickness(),
+            bumper_density_kg_m3: case.material_of(bi).density,
+            rear_wall_thickness_m: wall.thickness(),
+            rear_wall_density_kg_m3: case.material_of(wi).density,
+            rear_wall_yield_stress_pa: yield_stress,
+            spacing_m: wall.front_face - bumper.rear_face,
+        },
+        projectile: hvi_ble::Projectile {
+            density_kg_m3: case.material_of(pi).density,
+            velocity_m_s: speed,
+            impact_angle_rad: angle,
+        },
+        diameter_m,
+    })
 }
 
 impl Measurement {
@@ -205,6 +337,9 @@ impl Measurement {
                     fraction,
                     previous: None,
                     at_measure: None,
+                    planes: mirror_planes(case),
+                    part_names: c.parts.iter().map(|p| p.name.clone()).collect(),
+                    fragments: None,
                 };
                 (measurement, contact)
             }
@@ -276,8 +411,14 @@ impl Measurement {
         match taken_at {
             Some(t) if (t - at).abs() <= eps => Ok(true),
             _ if at >= now - eps => {
-                if let Measurement::Debris { at_measure, .. } = self {
+                if let Measurement::Debris {
+                    at_measure,
+                    fragments,
+                    ..
+                } = self
+                {
                     *at_measure = None;
+                    *fragments = None;
                 }
                 Ok(false)
             }
@@ -300,6 +441,7 @@ impl Measurement {
             fraction,
             previous,
             at_measure: None,
+            ..
         } = self
         {
             *previous = Some(Box::new(debris_cloud(view, geometry, settings, *fraction)));
@@ -317,6 +459,9 @@ impl Measurement {
             geometry,
             fraction,
             at_measure,
+            planes,
+            part_names,
+            fragments: cloud_fragments,
             ..
         } = self
         {
@@ -324,6 +469,13 @@ impl Measurement {
                 debris_cloud(view, geometry, settings, *fraction),
                 sensitivity(view, geometry, settings, *fraction),
             )));
+            let all: Vec<usize> = (0..view.len())
+                .filter(|&i| view.position[i].iter().all(|c| c.is_finite()))
+                .collect();
+            let mut summary = fragments(view, &all, planes, part_names);
+            let (a, rear) = (geometry.axis.index(), geometry.rear_face);
+            summary.fragments.retain(|f| f.centre_m[a] > rear);
+            *cloud_fragments = Some(Box::new(summary));
         }
     }
 
@@ -334,8 +486,13 @@ impl Measurement {
             Measurement::Debris {
                 previous,
                 at_measure,
+                fragments,
                 ..
             } => {
+                if let Some(f) = fragments {
+                    f.insert_into(&mut metrics);
+                    report.fragments = Some(f.as_ref().clone());
+                }
                 if let Some(measured) = at_measure {
                     let (m, table) = measured.as_ref();
                     metrics.extend(m.to_map());
@@ -362,6 +519,19 @@ impl Measurement {
             },
             Measurement::Whipple(tracker) => {
                 metrics.extend(tracker.to_map());
+                report.verdict = tracker.verdict();
+                report.fragments = tracker.fragments().cloned();
+                if let Some(p) = tracker.perforation() {
+                    report.add_diagnostic("rear_wall_columns_judged", p.columns as f64);
+                    report.add_diagnostic("rear_wall_open_columns", p.open_columns as f64);
+                    report.add_diagnostic(
+                        "rear_wall_detached_spall_particles",
+                        p.detached_spall_particles as f64,
+                    );
+                }
+                if let Some(f) = tracker.fragments() {
+                    report.add_diagnostic("fragments_time_us", f.time_s * 1e6);
+                }
                 report.sensitivity = Some(tracker.sensitivity());
                 if let Some(p) = tracker.primary() {
                     report.add_diagnostic(

@@ -19,6 +19,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::metrics::fragments::FragmentSummary;
+use crate::metrics::verdict::{Verdict, verdict_md};
 use crate::metrics::{
     DebrisCloudMetrics, MassVelocityHistogram, SensitivityTable, ShockMetrics, WaveMetrics,
 };
@@ -161,6 +163,13 @@ pub struct MetricsReport {
     pub sensitivity: Option<SensitivityTable>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_velocity_histogram: Option<MassVelocityHistogram>,
+    /// A Whipple run's verdict: the rear wall perforated or not, beside the BLE's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<Verdict>,
+    /// The debris cloud's fragments; [`write`](Self::write) puts them in
+    /// `fragments.csv` beside `metrics.json`, not in it.
+    #[serde(skip)]
+    pub fragments: Option<FragmentSummary>,
 }
 
 impl MetricsReport {
@@ -254,7 +263,11 @@ impl MetricsReport {
             source,
         })?;
         json.push('\n');
-        write_atomic(path, json.as_bytes())
+        write_atomic(path, json.as_bytes())?;
+        if let Some(f) = &self.fragments {
+            write_atomic(&path.with_file_name("fragments.csv"), f.to_csv().as_bytes())?;
+        }
+        Ok(())
     }
 
     /// Reads a `metrics.json` back.
@@ -303,6 +316,9 @@ pub fn render_report_md(report: &MetricsReport, plots: &[(String, String)]) -> S
     };
     let _ = writeln!(s, "# {}{res}{}\n", report.case, report.resolution);
 
+    if let Some(v) = &report.verdict {
+        s.push_str(&verdict_md(v));
+    }
     let _ = writeln!(s, "## Metrics\n");
     let mut names: Vec<&String> = report
         .metrics
@@ -413,12 +429,55 @@ pub fn render_report_md(report: &MetricsReport, plots: &[(String, String)]) -> S
         );
     }
 
+    if let Some(f) = &report.fragments {
+        s.push_str(&fragments_md(f));
+    }
+
     if !plots.is_empty() {
         let _ = writeln!(s, "## Plots\n");
         for (title, path) in plots {
             let _ = writeln!(s, "![{title}]({path})\n");
         }
     }
+    s
+}
+
+/// The `## Fragments` section of a report: the count, the largest fragment, the ten
+/// heaviest, and where the full list is.
+pub fn fragments_md(f: &FragmentSummary) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "## Fragments\n");
+    let total = f.total_mass_kg();
+    let _ = writeln!(
+        s,
+        "{} fragments (full body) at {} µs, {} g in all; the link is h_i + h_j, none \
+         across failed particles (docs/reference.md, Fragments). All of them in \
+         `fragments.csv`.\n",
+        f.count(),
+        num(f.time_s * 1e6),
+        num(total * 1e3)
+    );
+    if f.fragments.is_empty() {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "| mass (g) | share of the cloud | copies | speed (m/s) | equivalent diameter (mm) | particles |"
+    );
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|");
+    for frag in f.fragments.iter().take(10) {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} |",
+            num(frag.mass_kg * 1e3),
+            num(frag.mass_kg / total),
+            frag.copies,
+            num(frag.speed_m_s()),
+            num(frag.equivalent_diameter_m * 1e3),
+            frag.particles
+        );
+    }
+    let _ = writeln!(s);
     s
 }
 

@@ -6,6 +6,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use hvi_analysis::metrics::SensitivityTable;
+use hvi_analysis::metrics::verdict::{Verdict, verdict_md};
 use hvi_analysis::report::sensitivity_md;
 use hvi_case::{LoadedCase, MetricsSettings};
 use serde::Deserialize;
@@ -73,7 +74,9 @@ pub fn run_coupled(
         metrics,
         mut reference,
         sensitivity,
+        verdict,
     } = measure(loaded, &measured, &spec.out)?;
+    carry_fragments(&spec.out)?;
     for (k, v) in &loaded.case.reference {
         reference.insert(k.clone(), *v);
     }
@@ -140,8 +143,12 @@ pub fn run_coupled(
         "error_vs_paper_pct": error_vs_paper_pct,
         "sensitivity": sensitivity,
     });
+    let mut json = json;
+    if let Some(v) = &verdict {
+        json["verdict"] = serde_json::to_value(v).unwrap_or(Value::Null);
+    }
     output.metrics(&json)?;
-    write_report(&spec.out, &json, &sensitivity)?;
+    write_report(&spec.out, &json, &sensitivity, verdict.as_ref())?;
     Ok(CoupledSummary {
         run: measured,
         wall_s,
@@ -157,6 +164,19 @@ struct Measured {
     metrics: Values,
     reference: Values,
     sensitivity: SensitivityTable,
+    /// The particles' partner's verdict of a Whipple run (its rear wall's SPH zone).
+    verdict: Option<Verdict>,
+}
+
+/// The particles' partner's `fragments.csv` (the debris cloud's fragments), copied to
+/// the run folder beside `metrics.json` where it wrote one.
+fn carry_fragments(out: &Path) -> Result<(), CouplerError> {
+    let from = out.join("sph").join("fragments.csv");
+    if from.is_file() {
+        let to = out.join("fragments.csv");
+        std::fs::copy(&from, &to).map_err(|e| CouplerError::io(&to, e))?;
+    }
+    Ok(())
 }
 
 /// The case's metrics: from the master's own measurements, the partners' gauge files,
@@ -169,9 +189,13 @@ fn measure(
     let mut metrics = Values::new();
     let mut reference = Values::new();
     let mut sensitivity = SensitivityTable::default();
+    let mut verdict = None;
     let mut contact = 0.0;
     for sub in ["sph", "fem"] {
         if let Some(v) = partner_json(out, sub, "metrics.json")? {
+            if let Ok(found) = Verdict::deserialize(&v["verdict"]) {
+                verdict = Some(found);
+            }
             if let Some(t) = v["contact_time_s"].as_f64() {
                 contact = t;
             }
@@ -249,6 +273,7 @@ fn measure(
         metrics,
         reference,
         sensitivity,
+        verdict,
     })
 }
 
@@ -355,6 +380,7 @@ fn write_report(
     out: &Path,
     json: &Value,
     sensitivity: &SensitivityTable,
+    verdict: Option<&Verdict>,
 ) -> Result<(), CouplerError> {
     let mut s = format!(
         "# {} ({})\n\ntransport {}, {} steps to {:.3e} s, wall {:.1} s\n\n| metric | value | experiment | error % | paper's simulation | error vs paper % |\n|---|---|---|---|---|---|\n",
@@ -399,6 +425,21 @@ fn write_report(
             .unwrap_or(f64::NAN),
         json["interface"]["work_j"].as_f64().unwrap_or(0.0),
     ));
+    if let Some(v) = verdict {
+        s.push('\n');
+        s.push_str(&verdict_md(v));
+        s.push_str(
+            "The verdict is the particles' partner's, on the rear wall's SPH zone: an \
+             element of the wall's hybrid ring that fails becomes a particle of it, and the \
+             holes stay within the zone and its ring by the cases' design; the plain FE \
+             beyond is not judged (docs/reference.md, Rear-wall perforation).\n",
+        );
+    }
+    if out.join("fragments.csv").is_file() {
+        s.push_str(
+            "\nFragments of the debris cloud: `fragments.csv` (docs/reference.md, Fragments).\n",
+        );
+    }
     s.push_str(&timing_md(&json["timing"]));
     if !sensitivity.parameters.is_empty() {
         s.push('\n');

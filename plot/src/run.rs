@@ -97,6 +97,8 @@ impl Default for RunPlotOptions {
 ///   chosen frames of `particles.pvd` or `sph/particles.pvd`: all particles projected
 ///   onto the (axis, next axis) plane, coloured by part and by axial velocity, on axes
 ///   shared by all frames;
+/// - `fragments.png` from `fragments.csv`: the debris cloud's cumulative fragment-mass
+///   distribution, log–log;
 /// - `mass_velocity.png`: the debris of the last particle frame (beyond the debris
 ///   plane), mass per axial-velocity bin, scaled to the whole body when `metrics.json`
 ///   gives a symmetry fraction, with a marker at 90 % of the impact speed;
@@ -147,6 +149,13 @@ pub fn plots_for_run(dir: &Path, options: &RunPlotOptions) -> Result<Vec<PathBuf
             written.push(path);
         }
     }
+    let fragments_csv = dir.join("fragments.csv");
+    if fragments_csv.is_file() {
+        let path = out.join("fragments.png");
+        let table = read_csv(&fragments_csv)?;
+        fragments(&table, &fragments_csv, &path, &run, options.size)?;
+        written.push(path);
+    }
     if let Some(pvd) = first_file(dir, &["particles.pvd", "sph/particles.pvd"]) {
         particle_plots(dir, &pvd, &out, options, &mut written)?;
     }
@@ -154,6 +163,37 @@ pub fn plots_for_run(dir: &Path, options: &RunPlotOptions) -> Result<Vec<PathBuf
         fe_plots(&pvd, &out, options, &mut written)?;
     }
     Ok(written)
+}
+
+/// The cumulative fragment-mass distribution of `fragments.csv` (columns `mass_g` and
+/// `n_heavier_or_equal`), log–log: the number of fragments at least as heavy as m.
+fn fragments(
+    table: &Table,
+    csv: &Path,
+    path: &Path,
+    run: &str,
+    size: Size,
+) -> Result<(), PlotError> {
+    let (Some(mass), Some(count)) = (table.column("mass_g"), table.column("n_heavier_or_equal"))
+    else {
+        return Err(PlotError::invalid(
+            csv,
+            "fragments.csv lacks the columns mass_g and n_heavier_or_equal",
+        ));
+    };
+    crate::line_chart(
+        path,
+        &LineChart {
+            title: format!("Fragments: cumulative mass distribution{run}"),
+            x_label: "fragment mass m (g)".into(),
+            y_label: "fragments at least as heavy as m".into(),
+            series: vec![series("N(≥ m)".into(), mass, count, 1.0)],
+            log_x: true,
+            log_y: true,
+            markers: true,
+            size,
+        },
+    )
 }
 
 fn first_file(dir: &Path, names: &[&str]) -> Option<PathBuf> {

@@ -9,14 +9,20 @@
 //! - [`wave`]: speed and amplitude of a low-amplitude pulse along a bar.
 //! - [`whipple`]: bumper and rear-wall holes, primary and secondary clouds of a Whipple
 //!   shield.
+//! - [`perforation`]: the rear wall's verdict (through-hole, crack, detached spall).
+//! - [`verdict`]: that verdict beside the ballistic-limit equation's.
+//! - [`fragments`]: the connected fragments of a debris cloud, counted in the full body.
 //!
 //! Every function reads positions along a case [`Axis`] and the two remaining axes in
 //! ascending order (`z` → `(x, y)`, `x` → `(y, z)`, `y` → `(x, z)`); see [`plane_axes`].
 
 pub mod debris;
+pub mod fragments;
+pub mod perforation;
 mod pieces;
 pub mod sensitivity;
 pub mod shock;
+pub mod verdict;
 pub mod wave;
 pub mod whipple;
 

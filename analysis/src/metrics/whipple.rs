@@ -37,6 +37,15 @@
 //!   rear-wall hole diameter stays within `hole_growth_tolerance` of its final value;
 //!   `rear_wall_hole_projected_final_time_us`, the same for its clear opening.
 //!
+//! - Verdict ([`super::perforation`], [`super::verdict`]): `rear_wall_perforated` at the
+//!   last frame, with `rear_wall_min_remaining_thickness_mm` and
+//!   `rear_wall_detached_spall_mass_g`, beside the BLE's `ble_critical_diameter_mm` and
+//!   verdict for the run's shield and impact.
+//! - Fragments of the primary cloud ([`super::fragments`]) at its frame: the projectile's
+//!   and the bumper's material whose fragments' centres of mass lie beyond the bumper's
+//!   rear face (the bumper's plate itself does not), `fragment_count`,
+//!   `largest_fragment_mass_fraction`, `largest_fragment_speed_m_s`…
+//!
 //! All of these are pure functions of particle views; [`WhippleTracker`] gathers them
 //! frame by frame.
 use std::collections::BTreeMap;
@@ -47,9 +56,12 @@ use serde::{Deserialize, Serialize};
 use super::debris::{
     CraterMetrics, FAST_VELOCITY_FRACTION, PlateGeometry, crater_of_part, projected_hole_of_part,
 };
+use super::fragments::{FragmentSummary, MirrorPlane, fragments};
+use super::perforation::{Perforation, perforation};
 use super::sensitivity::{
     ParameterSensitivity, SensitivityTable, SensitivityValues, add_hole_sensitivity,
 };
+use super::verdict::{BleInputs, Verdict};
 use super::weighted_quantile;
 use crate::ParticleView;
 
@@ -105,6 +117,32 @@ pub struct WhippleTracker {
     /// [`WhippleTracker::measure_sensitivity`] last took.
     #[serde(default)]
     hole_sensitivity: SensitivityTable,
+    /// What the verdict and the fragments need of the case; `None`: not judged.
+    #[serde(default)]
+    setup: Option<VerdictSetup>,
+    /// The rear wall at the last frame.
+    #[serde(default)]
+    perforation: Option<Perforation>,
+    /// First frame time at which the rear wall was perforated (s).
+    #[serde(default)]
+    first_perforated_s: Option<f64>,
+    /// The primary cloud's fragments, at its frame.
+    #[serde(default)]
+    fragments: Option<FragmentSummary>,
+}
+
+/// What [`WhippleTracker`] needs of the case to judge the rear wall and count fragments.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VerdictSetup {
+    /// In-plane extent `[min, max]` of the rear wall's SPH part at t = 0 (m, axes as
+    /// [`super::plane_axes`]).
+    pub footprint: [[f64; 2]; 2],
+    /// The model's symmetry planes.
+    pub planes: Vec<MirrorPlane>,
+    /// The case's part names, by part index.
+    pub part_names: Vec<String>,
+    /// The BLE's inputs, or why the case gives none.
+    pub ble: Result<BleInputs, String>,
 }
 
 /// Share of the mass of `(axial velocity, mass)` samples above `limit`.
@@ -141,7 +179,75 @@ impl WhippleTracker {
             arrived: false,
             secondary_fast_fraction: None,
             hole_sensitivity: SensitivityTable::default(),
+            setup: None,
+            perforation: None,
+            first_perforated_s: None,
+            fragments: None,
         }
+    }
+
+    /// The tracker judging the rear wall and counting the primary cloud's fragments.
+    pub fn with_verdict(mut self, setup: VerdictSetup) -> Self {
+        self.setup = Some(setup);
+        self
+    }
+
+    /// The rear wall's perforation state at `view`, kept as the last; and when it is the
+    /// first perforated frame, its time.
+    fn judge_rear_wall(&mut self, view: &ParticleView) {
+        let Some(setup) = &self.setup else {
+            return;
+        };
+        let state = perforation(
+            view,
+            &self.rear_wall,
+            self.rear_wall_part,
+            setup.footprint,
+            &setup.planes,
+            self.symmetry_fraction,
+        );
+        if state.perforated() && self.first_perforated_s.is_none() {
+            self.first_perforated_s = Some(view.time);
+        }
+        self.perforation = Some(state);
+    }
+
+    /// The fragments of the projectile's and the bumper's material whose centres of mass
+    /// lie beyond the bumper's rear face.
+    fn count_fragments(&mut self, view: &ParticleView) {
+        let Some(setup) = &self.setup else {
+            return;
+        };
+        let cloud: Vec<usize> = (0..view.len())
+            .filter(|&i| view.part[i] == self.projectile_part || view.part[i] == self.bumper_part)
+            .filter(|&i| view.position[i].iter().all(|c| c.is_finite()))
+            .collect();
+        let mut summary = fragments(view, &cloud, &setup.planes, &setup.part_names);
+        let (a, rear) = (self.settings.axis.index(), self.bumper.rear_face);
+        summary.fragments.retain(|f| f.centre_m[a] > rear);
+        self.fragments = Some(summary);
+    }
+
+    /// The verdict at the last frame, beside the BLE's; `None` when not judged.
+    pub fn verdict(&self) -> Option<Verdict> {
+        let setup = self.setup.as_ref()?;
+        let mut v = Verdict::new(
+            self.perforation.as_ref(),
+            self.first_perforated_s,
+            setup.ble.as_ref().map_err(String::as_str),
+        );
+        v.cloud_reached_rear_wall = Some(self.arrived);
+        Some(v)
+    }
+
+    /// The rear wall at the last frame.
+    pub fn perforation(&self) -> Option<&Perforation> {
+        self.perforation.as_ref()
+    }
+
+    /// The primary cloud's fragments.
+    pub fn fragments(&self) -> Option<&FragmentSummary> {
+        self.fragments.as_ref()
     }
 
     fn crater_settings(&self) -> DebrisCloudSettings {
@@ -176,6 +282,7 @@ impl WhippleTracker {
                 self.rear_wall_part,
             ),
         });
+        self.judge_rear_wall(view);
         let a = self.settings.axis.index();
         let (gap_start, wall) = (self.bumper.rear_face, self.rear_wall.front_face);
         let limit = FAST_VELOCITY_FRACTION * self.bumper.impact_speed;
@@ -227,6 +334,7 @@ impl WhippleTracker {
         let (projectile_lead_m, projectile_lead_by_tail_m) =
             (lead(tail), [lead(0.5 * tail), lead(2.0 * tail)]);
         let projectile_mass: f64 = primary_projectile.iter().map(|s| s.1).sum();
+        self.count_fragments(view);
         self.primary = Some(PrimaryCloud {
             time_s: view.time,
             mass_kg: primary.iter().map(|s| s.1).sum(),
@@ -371,6 +479,23 @@ impl WhippleTracker {
             "secondary_mass_fraction_above_90pct_velocity",
             self.secondary_fast_fraction,
         );
+        if let Some(p) = &self.perforation {
+            put(
+                "rear_wall_min_remaining_thickness_mm",
+                p.min_remaining_thickness_mm,
+            );
+            put(
+                "rear_wall_detached_spall_mass_g",
+                Some(p.detached_spall_mass_g),
+            );
+            put("rear_wall_open_area_mm2", Some(p.open_area_mm2));
+        }
+        if let Some(v) = self.verdict() {
+            v.insert_into(&mut map);
+        }
+        if let Some(f) = &self.fragments {
+            f.insert_into(&mut map);
+        }
         map
     }
 }
