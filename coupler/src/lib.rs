@@ -2,6 +2,7 @@
 //! participant every explicit step (tied and penalty interfaces), the launchers for
 //! threads and iceoryx2 processes, mock partners, and the coupled run's outputs.
 pub mod arrival;
+pub mod ballistic;
 pub mod bench;
 pub mod checkpoint;
 pub mod coupled;

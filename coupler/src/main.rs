@@ -101,6 +101,32 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// The simulation's ballistic limit d_c(V) of a Whipple case beside the BLE's: per
+    /// velocity, bisect the projectile diameter between a run that does not perforate
+    /// the rear wall and one that does (each an ordinary `coupler run` into
+    /// OUT/v<V>_d<D>/, reused when finished); writes ballistic_limit.csv, tries.csv,
+    /// ballistic_limit.md and ballistic_limit.png.
+    BallisticLimit {
+        /// Case file (TOML), a Whipple case with a sphere projectile.
+        case: std::path::PathBuf,
+        /// Impact speeds (km/s), comma-separated.
+        #[arg(long, value_delimiter = ',', required = true)]
+        velocities: Vec<f64>,
+        #[arg(long)]
+        resolution: Option<String>,
+        /// Relative width of the final bracket, (P − NP) / midpoint.
+        #[arg(long, default_value_t = 0.05)]
+        tolerance: f64,
+        /// Runs side by side; each gets the cores over this many threads.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Override a case value in every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder.
+        #[arg(long, default_value = "runs/ballistic-limit")]
+        out: std::path::PathBuf,
+    },
     /// Validate a case and print its scene (parts, particles, estimated steps and memory) without running it.
     Check {
         /// Case file (TOML).
@@ -599,6 +625,56 @@ fn bench(
     Ok(())
 }
 
+/// `coupler ballistic-limit`: the study, its files, its table on standard output.
+fn ballistic_limit(spec: hvi_coupler::ballistic::StudySpec) -> Result<(), CliError> {
+    use hvi_coupler::ballistic::{self, StudyError};
+    let usage = |m: String| CliError::Usage(m);
+    if !(spec.tolerance.is_finite() && spec.tolerance > 0.0) {
+        return Err(usage(format!(
+            "--tolerance must be positive, got {}",
+            spec.tolerance
+        )));
+    }
+    if let Some(v) = spec
+        .velocities_km_s
+        .iter()
+        .find(|v| !(v.is_finite() && **v > 0.0))
+    {
+        return Err(usage(format!(
+            "--velocities: {v} km/s is not a positive speed"
+        )));
+    }
+    let failed = |e: StudyError| match e {
+        StudyError::Case(m) => CliError::Usage(m),
+        other => CliError::Failed(other.to_string()),
+    };
+    let loaded = ballistic::load(&spec).map_err(failed)?;
+    let projectile = ballistic::Projectile::of(&loaded).map_err(failed)?;
+    let limits = ballistic::run_study(&spec, &projectile).map_err(failed)?;
+    let tests = ballistic::report::airbus_tests(&spec.case);
+    let name = &loaded.case.name;
+    ballistic::report::write(
+        &spec.out,
+        name,
+        spec.tolerance,
+        &projectile,
+        &limits,
+        &tests,
+    )
+    .map_err(failed)?;
+    let new = limits
+        .iter()
+        .flat_map(|l| &l.tries)
+        .filter(|t| !t.reused)
+        .count();
+    say!(
+        "{}",
+        ballistic::report::markdown(name, spec.tolerance, &limits, &tests)
+    );
+    say!("{new} new run(s); files in {}", spec.out.display());
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
@@ -629,6 +705,31 @@ fn main() -> ExitCode {
             allow_unsafe,
         } => check(case, resolution.as_deref(), set, *allow_unsafe),
         Command::Plots { dir, case } => plots(dir, case.as_deref()),
+        Command::BallisticLimit {
+            case,
+            velocities,
+            resolution,
+            tolerance,
+            jobs,
+            set,
+            out,
+        } => std::env::current_exe()
+            .map_err(|e| CliError::Failed(format!("cannot find the coupler executable: {e}")))
+            .and_then(|exe| {
+                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+                let jobs = (*jobs).max(1);
+                ballistic_limit(hvi_coupler::ballistic::StudySpec {
+                    exe,
+                    case: case.clone(),
+                    resolution: resolution.clone(),
+                    set: set.clone(),
+                    velocities_km_s: velocities.clone(),
+                    tolerance: *tolerance,
+                    jobs,
+                    threads: (cores / jobs).max(1),
+                    out: out.clone(),
+                })
+            }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
