@@ -176,7 +176,7 @@ pub fn whipple_tracker(case: &LoadedCase) -> Result<Option<WhippleTracker>, Setu
     };
     let (bumper, wall) = (plate(bi), plate(wi));
     let setup = VerdictSetup {
-        footprint: in_plane_extent(&c.parts[wi].shape, m.axis),
+        footprint: kept_footprint(case, in_plane_extent(&c.parts[wi].shape, m.axis), m.axis),
         planes: mirror_planes(case),
         part_names: c.parts.iter().map(|p| p.name.clone()).collect(),
         ble: ble_inputs(case, [pi, bi, wi], m.axis, &bumper, &wall),
@@ -229,6 +229,23 @@ fn in_plane_extent(shape: &Shape, axis: Axis) -> [[f64; 2]; 2] {
         [extents[0][0], extents[1][0]],
         [extents[0][1], extents[1][1]],
     ]
+}
+
+/// `footprint` (axes as [`crate::metrics::plane_axes`]) clipped to the side of each
+/// symmetry plane that holds material: a quarter model's wall may be written as the
+/// full plate.
+fn kept_footprint(case: &LoadedCase, mut footprint: [[f64; 2]; 2], axis: Axis) -> [[f64; 2]; 2] {
+    let axes = crate::metrics::plane_axes(axis);
+    for s in &case.case.symmetry {
+        let Some(k) = axes.iter().position(|&a| a == s.axis.index()) else {
+            continue;
+        };
+        match s.keep {
+            hvi_case::Side::Above => footprint[0][k] = footprint[0][k].max(s.position),
+            hvi_case::Side::Below => footprint[1][k] = footprint[1][k].min(s.position),
+        }
+    }
+    footprint
 }
 
 /// The case's symmetry planes.
