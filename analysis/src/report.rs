@@ -448,14 +448,25 @@ pub fn fragments_md(f: &FragmentSummary) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "## Fragments\n");
     let total = f.total_mass_kg();
+    let failed: f64 = f
+        .fragments
+        .iter()
+        .filter(|frag| frag.failed)
+        .map(|frag| frag.mass_kg * frag.copies as f64)
+        .sum();
     let _ = writeln!(
         s,
-        "{} fragments (full body) at {} µs, {} g in all; the link is h_i + h_j, none \
-         across failed particles (docs/reference.md, Fragments). All of them in \
-         `fragments.csv`.\n",
+        "{} fragments (full body) at {} µs, {} g in all, {} of it in lone failed \
+         particles; the link is 0.625 (h_i + h_j), none through failed particles \
+         (docs/reference.md, Fragments). All of them in `fragments.csv`.\n",
         f.count(),
         num(f.time_s * 1e6),
-        num(total * 1e3)
+        num(total * 1e3),
+        if total > 0.0 {
+            format!("{:.1} %", 100.0 * failed / total)
+        } else {
+            "none".to_owned()
+        }
     );
     if f.fragments.is_empty() {
         return s;
@@ -754,5 +765,46 @@ mod tests {
         assert_eq!(num(123_456_789.0), "1.235e8");
         assert_eq!(num(0.5), "0.5000");
         let _ = std::fs::remove_dir_all(dir);
+    }
+
+    /// A Whipple report leads with its verdict, lists the fragments, and writes them to
+    /// `fragments.csv` beside `metrics.json` (not into it).
+    #[test]
+    fn the_verdict_leads_and_the_fragments_go_to_their_own_file() {
+        use crate::metrics::fragments::{Fragment, FragmentSummary};
+        let mut r = sample();
+        r.verdict = Some(Verdict {
+            rear_wall_perforated: Some(true),
+            ..Verdict::default()
+        });
+        let lone = Fragment {
+            mass_kg: 1e-6,
+            copies: 4,
+            particles: 1,
+            failed: true,
+            ..Fragment::default()
+        };
+        r.fragments = Some(FragmentSummary {
+            time_s: 6e-6,
+            part_names: vec!["projectile".into()],
+            fragments: vec![lone],
+        });
+        let md = render_report_md(&r, &[]);
+        let (verdict, metrics) = (
+            md.find("## Verdict").unwrap(),
+            md.find("## Metrics").unwrap(),
+        );
+        assert!(verdict < metrics, "{md}");
+        assert!(
+            md.contains("4 fragments (full body)") && md.contains("100.0 %"),
+            "{md}"
+        );
+        let dir = test_dir("fragments");
+        let path = dir.join("metrics.json");
+        r.write(&path).unwrap();
+        let csv = std::fs::read_to_string(dir.join("fragments.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 2, "{csv}");
+        let json = std::fs::read_to_string(&path).unwrap();
+        assert!(json.contains("\"rear_wall_perforated\": true") && !json.contains("part_share"));
     }
 }
