@@ -428,6 +428,58 @@ fn summarise(
     }
 }
 
+/// The `## Fragments` section of a report: the count, the largest fragment, the ten
+/// heaviest, and where the full list is.
+pub fn fragments_md(f: &FragmentSummary) -> String {
+    use std::fmt::Write as _;
+    let num = crate::report::num;
+    let mut s = String::new();
+    let _ = writeln!(s, "## Fragments\n");
+    let total = f.total_mass_kg();
+    let failed: f64 = f
+        .fragments
+        .iter()
+        .filter(|frag| frag.failed)
+        .map(|frag| frag.mass_kg * frag.copies as f64)
+        .sum();
+    let _ = writeln!(
+        s,
+        "{} fragments (full body) at {} µs, {} g in all, {} of it in lone failed \
+         particles; the link is 0.625 (h_i + h_j), none through failed particles \
+         (docs/reference.md, Fragments). All of them in `fragments.csv`.\n",
+        f.count(),
+        num(f.time_s * 1e6),
+        num(total * 1e3),
+        if total > 0.0 {
+            format!("{:.1} %", 100.0 * failed / total)
+        } else {
+            "none".to_owned()
+        }
+    );
+    if f.fragments.is_empty() {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "| mass (g) | share of the cloud | copies | speed (m/s) | equivalent diameter (mm) | particles |"
+    );
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|");
+    for frag in f.fragments.iter().take(10) {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} |",
+            num(frag.mass_kg * 1e3),
+            num(frag.mass_kg / total),
+            frag.copies,
+            num(frag.speed_m_s()),
+            num(frag.equivalent_diameter_m * 1e3),
+            frag.particles
+        );
+    }
+    let _ = writeln!(s);
+    s
+}
+
 #[cfg(test)]
 #[path = "fragments_tests.rs"]
 mod tests;
