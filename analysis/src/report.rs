@@ -19,6 +19,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::metrics::fragments::{FragmentSummary, fragments_md};
+use crate::metrics::verdict::{Verdict, verdict_md};
 use crate::metrics::{
     DebrisCloudMetrics, MassVelocityHistogram, SensitivityTable, ShockMetrics, WaveMetrics,
 };
@@ -171,6 +173,13 @@ pub struct MetricsReport {
     /// Debris mass over axial velocity (debris-cloud cases).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_velocity_histogram: Option<MassVelocityHistogram>,
+    /// A Whipple run's verdict: the rear wall perforated or not, beside the BLE's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<Verdict>,
+    /// The debris cloud's fragments; [`write`](Self::write) puts them in
+    /// `fragments.csv` beside `metrics.json`, not in it.
+    #[serde(skip)]
+    pub fragments: Option<FragmentSummary>,
 }
 
 impl MetricsReport {
@@ -264,7 +273,11 @@ impl MetricsReport {
             source,
         })?;
         json.push('\n');
-        write_atomic(path, json.as_bytes())
+        write_atomic(path, json.as_bytes())?;
+        if let Some(f) = &self.fragments {
+            write_atomic(&path.with_file_name("fragments.csv"), f.to_csv().as_bytes())?;
+        }
+        Ok(())
     }
 
     /// Reads a `metrics.json` back.
@@ -278,7 +291,7 @@ impl MetricsReport {
 }
 
 /// A number with 4 significant digits, plain or scientific as fits.
-fn num(x: f64) -> String {
+pub(crate) fn num(x: f64) -> String {
     if !x.is_finite() {
         return "—".to_owned();
     }
@@ -313,6 +326,9 @@ pub fn render_report_md(report: &MetricsReport, plots: &[(String, String)]) -> S
     };
     let _ = writeln!(s, "# {}{res}{}\n", report.case, report.resolution);
 
+    if let Some(v) = &report.verdict {
+        s.push_str(&verdict_md(v));
+    }
     let _ = writeln!(s, "## Metrics\n");
     let mut names: Vec<&String> = report
         .metrics
@@ -421,6 +437,10 @@ pub fn render_report_md(report: &MetricsReport, plots: &[(String, String)]) -> S
             num(h.bin_edges_m_s.last().copied().unwrap_or(0.0) * 1e-3),
             num(h.above_kg * 1e3)
         );
+    }
+
+    if let Some(f) = &report.fragments {
+        s.push_str(&fragments_md(f));
     }
 
     if !plots.is_empty() {
@@ -705,5 +725,46 @@ mod tests {
         assert_eq!(num(123_456_789.0), "1.235e8");
         assert_eq!(num(0.5), "0.5000");
         let _ = std::fs::remove_dir_all(dir);
+    }
+
+    /// A Whipple report leads with its verdict, lists the fragments, and writes them to
+    /// `fragments.csv` beside `metrics.json` (not into it).
+    #[test]
+    fn the_verdict_leads_and_the_fragments_go_to_their_own_file() {
+        use crate::metrics::fragments::{Fragment, FragmentSummary};
+        let mut r = sample();
+        r.verdict = Some(Verdict {
+            rear_wall_perforated: Some(true),
+            ..Verdict::default()
+        });
+        let lone = Fragment {
+            mass_kg: 1e-6,
+            copies: 4,
+            particles: 1,
+            failed: true,
+            ..Fragment::default()
+        };
+        r.fragments = Some(FragmentSummary {
+            time_s: 6e-6,
+            part_names: vec!["projectile".into()],
+            fragments: vec![lone],
+        });
+        let md = render_report_md(&r, &[]);
+        let (verdict, metrics) = (
+            md.find("## Verdict").unwrap(),
+            md.find("## Metrics").unwrap(),
+        );
+        assert!(verdict < metrics, "{md}");
+        assert!(
+            md.contains("4 fragments (full body)") && md.contains("100.0 %"),
+            "{md}"
+        );
+        let dir = test_dir("fragments");
+        let path = dir.join("metrics.json");
+        r.write(&path).unwrap();
+        let csv = std::fs::read_to_string(dir.join("fragments.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 2, "{csv}");
+        let json = std::fs::read_to_string(&path).unwrap();
+        assert!(json.contains("\"rear_wall_perforated\": true") && !json.contains("part_share"));
     }
 }
