@@ -11,6 +11,14 @@
 //! | H | [`Header`], postcard-encoded |
 //! | 8 | length B of the body (u64) |
 //! | B | the body (the writer's own state type), postcard-encoded |
+//! | 4 | CRC-32C (Castagnoli) of every byte before it (u32) |
+//!
+//! The checksum covers the magic, the version, the header and the body, so any flipped
+//! byte is refused as [`CheckpointError::Checksum`] before anything is decoded. CRC-32C
+//! (the `crc32c` crate, SSE4.2 / ARMv8 instructions where present) because the threat
+//! is accidental damage, not forgery: it finds every error burst up to 32 bits and all
+//! but 2⁻³² of longer ones, at several GB/s, with no key to manage; a cryptographic
+//! hash (BLAKE3) would add nothing against a disk or a copy gone wrong.
 //!
 //! postcard writes an f64 as its 8 IEEE-754 bytes, so every float comes back bit for
 //! bit. A file is written to a temporary sibling, synced and renamed into place, so a
@@ -31,7 +39,7 @@ pub const MAGIC: [u8; 8] = *b"HVICKPT\0";
 
 /// Version of the layout and of the state types inside; a file of another version is
 /// refused.
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 
 /// What a checkpoint is of: checked against the run that wants to continue it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -90,6 +98,19 @@ pub enum CheckpointError {
         /// Length needed to read the next part (bytes).
         expected: u64,
     },
+    /// The stored CRC-32C does not match the bytes: the file was damaged.
+    #[error(
+        "{}: damaged checkpoint (CRC-32C {found:08x} stored, {computed:08x} computed)",
+        path.display()
+    )]
+    Checksum {
+        /// The file concerned.
+        path: PathBuf,
+        /// Checksum stored in the file.
+        found: u32,
+        /// Checksum of the file's bytes.
+        computed: u32,
+    },
     /// The header or the body cannot be encoded or decoded.
     #[error("{}: corrupt checkpoint: {message}", path.display())]
     Corrupt {
@@ -118,6 +139,7 @@ impl CheckpointError {
             | Self::Magic { path }
             | Self::Version { path, .. }
             | Self::Truncated { path, .. }
+            | Self::Checksum { path, .. }
             | Self::Corrupt { path, .. }
             | Self::Mismatch { path, .. } => path,
         }
@@ -148,13 +170,15 @@ pub fn write<T: Serialize>(path: &Path, header: &Header, body: &T) -> Result<(),
     };
     let head = postcard::to_stdvec(header).map_err(corrupt)?;
     let body = postcard::to_stdvec(body).map_err(corrupt)?;
-    let mut bytes = Vec::with_capacity(24 + head.len() + body.len());
+    let mut bytes = Vec::with_capacity(28 + head.len() + body.len());
     bytes.extend_from_slice(&MAGIC);
     bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
     bytes.extend_from_slice(&(head.len() as u32).to_le_bytes());
     bytes.extend_from_slice(&head);
     bytes.extend_from_slice(&(body.len() as u64).to_le_bytes());
     bytes.extend_from_slice(&body);
+    let crc = crc32c::crc32c(&bytes);
+    bytes.extend_from_slice(&crc.to_le_bytes());
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -197,6 +221,16 @@ pub fn read_checked<T: DeserializeOwned>(
     Ok((header, body))
 }
 
+/// Checks, before a restart changes anything, that the checkpoint `path` is sound
+/// (magic, version, lengths, checksum, header) and belongs to the run `expected`
+/// ([`check`]) that ends at `end` ([`check_end`]); gives its header.
+pub fn check_restart(path: &Path, expected: &Header, end: f64) -> Result<Header, CheckpointError> {
+    let found = read_header(path)?;
+    check(path, &found, expected)?;
+    check_end(path, &found, end)?;
+    Ok(found)
+}
+
 /// Reads only the header of the checkpoint `path` (checking the file as [`read`] does,
 /// except for decoding the body).
 pub fn read_header(path: &Path) -> Result<Header, CheckpointError> {
@@ -204,21 +238,21 @@ pub fn read_header(path: &Path) -> Result<Header, CheckpointError> {
     split(path, &bytes).map(|(h, _)| h)
 }
 
-/// The decoded header and the body bytes of the checkpoint file `bytes` read from
+/// The decoded header and the body bytes of the checkpoint file `file` read from
 /// `path`.
-fn split<'a>(path: &Path, bytes: &'a [u8]) -> Result<(Header, &'a [u8]), CheckpointError> {
+fn split<'a>(path: &Path, file: &'a [u8]) -> Result<(Header, &'a [u8]), CheckpointError> {
     let truncated = |expected: usize| CheckpointError::Truncated {
         path: path.to_owned(),
-        found: bytes.len() as u64,
+        found: file.len() as u64,
         expected: expected as u64,
     };
-    if bytes.len() < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
+    if file.len() < MAGIC.len() || file[..MAGIC.len()] != MAGIC {
         return Err(CheckpointError::Magic {
             path: path.to_owned(),
         });
     }
     let word = |at: usize| -> Result<u32, CheckpointError> {
-        let b = bytes.get(at..at + 4).ok_or_else(|| truncated(at + 4))?;
+        let b = file.get(at..at + 4).ok_or_else(|| truncated(at + 4))?;
         Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
     };
     let version = word(8)?;
@@ -229,8 +263,8 @@ fn split<'a>(path: &Path, bytes: &'a [u8]) -> Result<(Header, &'a [u8]), Checkpo
         });
     }
     let head_end = 16 + word(12)? as usize;
-    let head = bytes.get(16..head_end).ok_or_else(|| truncated(head_end))?;
-    let len = bytes
+    let head = file.get(16..head_end).ok_or_else(|| truncated(head_end))?;
+    let len = file
         .get(head_end..head_end + 8)
         .ok_or_else(|| truncated(head_end + 8))?;
     let body_len = u64::from_le_bytes(len.try_into().unwrap_or([0; 8]));
@@ -239,14 +273,24 @@ fn split<'a>(path: &Path, bytes: &'a [u8]) -> Result<(Header, &'a [u8]), Checkpo
         .ok()
         .and_then(|n| body_start.checked_add(n))
         .ok_or_else(|| truncated(usize::MAX))?;
-    if bytes.len() != end {
-        return Err(truncated(end));
+    if file.len() != end.saturating_add(4) {
+        return Err(truncated(end.saturating_add(4)));
+    }
+    let crc = &file[end..];
+    let found = u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]);
+    let computed = crc32c::crc32c(&file[..end]);
+    if found != computed {
+        return Err(CheckpointError::Checksum {
+            path: path.to_owned(),
+            found,
+            computed,
+        });
     }
     let header: Header = postcard::from_bytes(head).map_err(|e| CheckpointError::Corrupt {
         path: path.to_owned(),
         message: format!("header: {e}"),
     })?;
-    Ok((header, &bytes[body_start..]))
+    Ok((header, &file[body_start..end]))
 }
 
 /// Checks that the checkpoint `path` with header `found` belongs to the run described
@@ -486,6 +530,31 @@ mod tests {
         assert!(check_end(&path, &header(), 2.0 * at).is_ok());
         let e = check_end(&path, &header(), at).unwrap_err();
         assert!(e.to_string().contains("nothing left to run"), "{e}");
+    }
+
+    #[test]
+    fn every_flipped_byte_is_refused_naming_the_file() {
+        let d = dir("flip");
+        let path = d.join("c.bin");
+        write(&path, &header(), &vec![0.25_f64; 64]).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let flipped = d.join("flipped.bin");
+        for at in 0..bytes.len() {
+            for mask in [0x01_u8, 0x80, 0xff] {
+                let mut damaged = bytes.clone();
+                damaged[at] ^= mask;
+                std::fs::write(&flipped, &damaged).unwrap();
+                let e = read::<Vec<f64>>(&flipped).expect_err("a flipped byte is refused");
+                let text = e.to_string();
+                assert!(text.contains("flipped.bin"), "byte {at}: {text}");
+                assert!(!text.contains('\n'), "one line: {text}");
+                assert!(
+                    check_restart(&flipped, &header(), 1.0).is_err(),
+                    "byte {at} passed the restart check"
+                );
+            }
+        }
+        assert!(check_restart(&path, &header(), 1.0).is_ok());
     }
 
     #[test]
