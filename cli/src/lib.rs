@@ -1,8 +1,10 @@
 //! The command line that the hvi-cosim binaries share: the options of a run
 //! ([`RunArgs`], `coupler run` and `sph-solver run`) and of a participant process
 //! ([`ParticipantArgs`], `sph-solver participant` and `coupler mock`), the failed
-//! command and its exit code ([`CliError`]: 2 for bad input, 1 for a run that did not
-//! complete), and the [`stop_flag`] that Ctrl-C sets.
+//! command and its exit code ([`CliError`]: 0 done, 1 a run that did not complete, 2
+//! bad input, 130 interrupted), the [`stop_flag`] that SIGINT, SIGTERM and SIGHUP set,
+//! and the output folder a run owns ([`folder`]: refused when not empty, the lock,
+//! `run.json`, `FAILED`).
 //!
 //! The types live here, below the solvers and the coupler, because both the SPH
 //! solver's binary and the coupler parse them: the coupler runs SPH cases through the
@@ -11,11 +13,15 @@
 //! (`hvi_sph_solver::commands`: `run_sph`, `run_participant`).
 
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
 use hvi_case::{CaseError, LoadOptions, LoadedCase};
 use hvi_protocol::checkpoint::CheckpointOptions;
+
+pub mod folder;
+
+pub use folder::{Claim, RunFolder, RunRecord};
 
 /// Options of a run command.
 #[derive(Clone, Debug, clap::Args)]
@@ -48,9 +54,14 @@ pub struct RunArgs {
     /// the same case, preset and --set values); the outputs go on in --out.
     #[arg(long, value_name = "FILE")]
     pub restart: Option<PathBuf>,
+    /// Clear a non-empty output folder first (without it, a folder that holds files is
+    /// refused unless --restart continues the run in it).
+    #[arg(long)]
+    pub force: bool,
 }
 
-/// A failed command: bad input (exit 2) or a run that did not complete (exit 1).
+/// A failed command: bad input (exit 2), a run that did not complete (exit 1), or one
+/// stopped by a signal (exit 130).
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
     /// The case file could not be loaded (exit 2).
@@ -63,6 +74,9 @@ pub enum CliError {
     /// A run that did not complete (exit 1; the message).
     #[error("{0}")]
     Failed(String),
+    /// A run stopped by SIGINT, SIGTERM or SIGHUP (exit 130; the message).
+    #[error("{0}")]
+    Interrupted(String),
     /// A participant process failed at `step` (loading, building, serving).
     #[error("{step}: {message}")]
     Participant {
@@ -76,12 +90,22 @@ pub enum CliError {
 }
 
 impl CliError {
-    /// The process exit code: 2 for bad input, 1 for a run that did not complete.
+    /// The process exit code: 0 done, 1 a run that did not complete (guard, partner,
+    /// I/O), 2 bad input, 130 interrupted (the same in every binary, docs/cli.md).
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Case(_) | CliError::Usage(_) => 2,
             CliError::Participant { bad_input, .. } => 1 + u8::from(*bad_input),
             CliError::Failed(_) => 1,
+            CliError::Interrupted(_) => EXIT_INTERRUPTED,
+        }
+    }
+
+    /// What `run.json` calls the end of a run that failed so.
+    pub fn outcome(&self) -> &'static str {
+        match self {
+            CliError::Interrupted(_) => "interrupted",
+            _ => "failed",
         }
     }
 
@@ -141,6 +165,21 @@ impl RunArgs {
         thread_count(self.threads)
     }
 
+    /// How this run may treat a non-empty output folder (`--force`, `--restart`);
+    /// both at once is refused.
+    pub fn claim(&self) -> Result<Claim, CliError> {
+        match (self.force, self.restart.is_some()) {
+            (true, true) => Err(CliError::Usage(
+                "--force and --restart exclude each other: a restart continues the outputs \
+                 that --force would clear"
+                    .into(),
+            )),
+            (true, false) => Ok(Claim::Force),
+            (false, true) => Ok(Claim::Restart),
+            (false, false) => Ok(Claim::Fresh),
+        }
+    }
+
     /// `--checkpoint-every` and `--restart`; the interval must be a positive time.
     pub fn checkpoint_options(&self) -> Result<CheckpointOptions, CliError> {
         if let Some(every) = self.checkpoint_every
@@ -185,20 +224,55 @@ pub struct ParticipantArgs {
     pub allow_unsafe: bool,
 }
 
-/// A flag that the first Ctrl-C (SIGINT) or SIGTERM sets, so the run stops cleanly at
-/// the next step; a second signal ends the process at once.
+/// Exit code of a run stopped by a signal (128 + SIGINT, as shells report it).
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+/// The folder of the run that has begun, which a second signal marks before it ends
+/// the process.
+static MARK_ON_SECOND_SIGNAL: Mutex<Option<PathBuf>> = Mutex::new(None);
+
+/// Sets (or clears) the folder a second signal marks ([`RunFolder::begin`]).
+pub(crate) fn mark_on_second_signal(path: Option<PathBuf>) {
+    *MARK_ON_SECOND_SIGNAL
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner) = path;
+}
+
+/// The flag that the first SIGINT (Ctrl-C), SIGTERM or SIGHUP sets, so the run stops
+/// cleanly at the next step (a last frame, `FAILED`, partners stopped, exit 130). A
+/// second signal ends the process at once, after writing `FAILED` into the folder of
+/// the run that has begun. The handler is installed once a process; every call gives
+/// the same flag.
 pub fn stop_flag() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let handler_flag = flag.clone();
-    let installed = ctrlc::set_handler(move || {
-        if handler_flag.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let handler_flag = flag.clone();
+        let installed = ctrlc::set_handler(move || {
+            if handler_flag.swap(true, Ordering::SeqCst) {
+                second_signal();
+            }
+        });
+        if installed.is_err() {
+            eprintln!("warning: no signal handler installed; Ctrl-C ends the run without cleanup");
         }
-    });
-    if installed.is_err() {
-        eprintln!("warning: no signal handler installed; Ctrl-C ends the run without cleanup");
+        flag
+    })
+    .clone()
+}
+
+/// A second signal: `FAILED` into the run's folder, then exit 130 at once. (ctrlc runs
+/// its handler on a thread of its own, not in signal context, so file I/O is safe.)
+fn second_signal() -> ! {
+    let mark = MARK_ON_SECOND_SIGNAL
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner)
+        .clone();
+    if let Some(dir) = mark {
+        folder::mark_interrupted(&dir);
     }
-    flag
+    eprintln!("error: interrupted: a second signal ended the process at once");
+    std::process::exit(i32::from(EXIT_INTERRUPTED));
 }
 
 #[cfg(test)]
@@ -209,6 +283,7 @@ mod tests {
     fn bad_input_exits_2_and_a_failed_run_1() {
         assert_eq!(CliError::Usage("bad".into()).exit_code(), 2);
         assert_eq!(CliError::Failed("broke".into()).exit_code(), 1);
+        assert_eq!(CliError::Interrupted("stop".into()).exit_code(), 130);
         assert_eq!(
             CliError::participant("loading the case", true, "x").exit_code(),
             2

@@ -70,7 +70,7 @@ pub enum BenchError {
         resolution: String,
         /// How the process ended (its exit status).
         status: String,
-        /// The run's log (`OUT/<resolution>/bench-log.txt`).
+        /// The run's log (`OUT/<resolution>.log.txt`, beside the run's folder, which the run owns).
         log: PathBuf,
     },
     /// A run's `metrics.json` is not JSON.
@@ -124,15 +124,15 @@ pub fn row(resolution: &str, metrics_json: &Path) -> Result<BenchRow, BenchError
 /// Runs one resolution and reads its row.
 pub fn run_resolution(spec: &BenchSpec, resolution: &str) -> Result<BenchRow, BenchError> {
     let dir = spec.out.join(resolution);
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-    let log = dir.join("bench-log.txt");
+    std::fs::create_dir_all(&spec.out).map_err(io(&spec.out))?;
+    let log = spec.out.join(format!("{resolution}.log.txt"));
     let file = std::fs::File::create(&log).map_err(io(&log))?;
     let err = file.try_clone().map_err(io(&log))?;
     let mut command = Command::new(&spec.exe);
     command
         .arg("run")
         .arg(&spec.case)
-        .args(["--resolution", resolution, "--quiet"])
+        .args(["--resolution", resolution, "--quiet", "--force"])
         .arg("--out")
         .arg(&dir)
         .arg("--threads")

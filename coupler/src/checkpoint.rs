@@ -149,6 +149,18 @@ impl Restart {
     }
 }
 
+/// Checks, before a restart changes anything in the output folder, the coupled
+/// checkpoint `file` of `loaded`: the master's file (sound, of this case and settings,
+/// with steps left) and each partner's beside it (sound, of the same step).
+pub fn check_restart(loaded: &LoadedCase, file: &Path) -> Result<(), CouplerError> {
+    let restart = Restart::read(loaded, file)?;
+    let (particles, structure) = crate::launch::players(loaded)?;
+    for player in [particles, structure] {
+        restart.partner_dir(player.folder())?;
+    }
+    Ok(())
+}
+
 /// Writes the master's `checkpoint.bin` into the folder of `output` for `state`.
 pub fn write(
     loaded: &LoadedCase,

@@ -5,6 +5,7 @@ pub mod arrival;
 pub mod bench;
 pub mod checkpoint;
 pub mod coupled;
+pub mod faults;
 pub mod geometry;
 pub mod interface;
 pub mod launch;

@@ -77,6 +77,11 @@ enum Command {
         /// Only variants whose name contains this text.
         #[arg(long)]
         only: Option<String>,
+        /// The fault campaign instead (signals, kills, two runs into one folder,
+        /// damaged checkpoints): writes `faults.md`, and exits non-zero unless every
+        /// case shows 0 panics, 0 hangs, 0 leaks and 0 data lost.
+        #[arg(long)]
+        faults: bool,
         /// Wall-clock limit of one variant (s); past it the variant counts as hung. The
         /// full suite's 1e5-step SPH elastic run alone takes about 12 min on one core.
         #[arg(long = "timeout-s", default_value_t = 3600.0)]
@@ -314,6 +319,7 @@ fn run_fem(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<(), CliError> 
         threads: args.thread_count()?,
         progress: !args.quiet,
         checkpoint: args.checkpoint_options()?,
+        stop: hvi_cli::stop_flag(),
     };
     if !args.quiet {
         eprintln!(
@@ -323,10 +329,7 @@ fn run_fem(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<(), CliError> 
             out.display()
         );
     }
-    let summary = hvi_fem_solver::run::run(case, &options).map_err(|e| match e {
-        hvi_fem_solver::FemError::Checkpoint(_) => CliError::Usage(e.to_string()),
-        _ => CliError::Failed(e.to_string()),
-    })?;
+    let summary = hvi_fem_solver::run::run(case, &options).map_err(CliError::from)?;
     say!(
         "{}: {} elements, {} steps, {:.1} s wall",
         case.case.name,
@@ -340,6 +343,9 @@ fn run_fem(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<(), CliError> 
 
 fn coupler_error(e: hvi_coupler::partner::CouplerError) -> CliError {
     match e {
+        hvi_coupler::partner::CouplerError::Interrupted { .. } => {
+            CliError::Interrupted(e.to_string())
+        }
         hvi_coupler::partner::CouplerError::Setup(_)
         | hvi_coupler::partner::CouplerError::Interface(_)
         | hvi_coupler::partner::CouplerError::Checkpoint(_) => CliError::Usage(e.to_string()),
@@ -432,41 +438,111 @@ fn mock(args: &ParticipantArgs) -> Result<(), CliError> {
     .map_err(|e| CliError::Failed(format!("{}: {e}", player.name())))
 }
 
+/// Which solvers a case runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Coupled,
+    Fem,
+    Sph,
+}
+
+fn kind(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<Kind, CliError> {
+    let c = &case.case;
+    if !c.interfaces.is_empty() || c.mock.is_some() {
+        return Ok(Kind::Coupled);
+    }
+    match (c.fem.is_some(), c.parts.is_empty()) {
+        (true, true) => Ok(Kind::Fem),
+        (true, false) => Err(CliError::Usage(format!(
+            "{}: the case has SPH parts and an FE model but no `[[interfaces]]` between them",
+            args.case.display()
+        ))),
+        (false, _) => Ok(Kind::Sph),
+    }
+}
+
+/// `coupler run`, as stages: load the case, remove what dead runs left in /dev/shm,
+/// and run the solvers and the plots in an output folder this run owns
+/// ([`hvi_cli::folder::run_in`]: refused if it holds another run's files, `run.json`,
+/// `FAILED` on failure).
 fn run(args: &RunArgs, transport: Transport, deadline_s: f64) -> Result<(), CliError> {
+    let claim = args.claim()?;
     let case = args.load()?;
-    run_solvers(args, &case, transport, deadline_s)?;
+    let kind = kind(args, &case)?;
+    remove_dead_shm_runs(args.quiet);
+    let record = hvi_cli::RunRecord {
+        case: &case,
+        threads: args.thread_count()?,
+        transport: match (kind, transport) {
+            (Kind::Coupled, Transport::Threads) => "threads",
+            (Kind::Coupled, Transport::Shm) => "shm",
+            _ => "none",
+        },
+    };
     let out = args.out_dir(&case);
-    hvi_coupler::report::add_plots(&out, &case)
-        .map(|_| ())
-        .map_err(|e| CliError::Failed(e.to_string()))
+    hvi_cli::folder::run_in(
+        &out,
+        claim,
+        &record,
+        || check_restart(args, &case, kind),
+        || {
+            run_solvers(args, &case, kind, transport, deadline_s)?;
+            hvi_coupler::report::add_plots(&out, &case)
+                .map(|_| ())
+                .map_err(|e| CliError::Failed(e.to_string()))
+        },
+    )
+}
+
+/// Removes the /dev/shm files and iceoryx2 folders of hvi runs whose process is gone.
+fn remove_dead_shm_runs(quiet: bool) {
+    let dead = hvi_protocol::shm::remove_dead_runs();
+    if !quiet && !dead.removed.is_empty() {
+        eprintln!(
+            "removed the shared-memory leftovers of {} dead run(s): {}",
+            dead.removed.len(),
+            dead.removed.join(", ")
+        );
+    }
+    for failed in &dead.failed {
+        eprintln!("warning: shared-memory leftovers of a dead run stay: {failed}");
+    }
+}
+
+/// With `--restart`: the checkpoint must be one this run can continue, checked before
+/// anything in the output folder changes.
+fn check_restart(args: &RunArgs, case: &hvi_case::LoadedCase, kind: Kind) -> Result<(), CliError> {
+    let Some(path) = args.restart.as_deref() else {
+        return Ok(());
+    };
+    let usage = |e: hvi_protocol::checkpoint::CheckpointError| CliError::Usage(e.to_string());
+    match kind {
+        Kind::Coupled => hvi_coupler::checkpoint::check_restart(case, path).map_err(coupler_error),
+        Kind::Fem => hvi_fem_solver::run::check_restart(case, path).map_err(usage),
+        Kind::Sph => hvi_sph_solver::run::check_restart(case, path).map_err(usage),
+    }
 }
 
 fn run_solvers(
     args: &RunArgs,
     case: &hvi_case::LoadedCase,
+    kind: Kind,
     transport: Transport,
     deadline_s: f64,
 ) -> Result<(), CliError> {
-    let coupled = !case.case.interfaces.is_empty() || case.case.mock.is_some();
-    if coupled {
-        return run_coupled_case(args, case, transport, deadline_s);
-    }
-    if case.case.fem.is_some() {
-        if !case.case.parts.is_empty() {
-            return Err(CliError::Usage(format!(
-                "{}: the case has SPH parts and an FE model but no `[[interfaces]]` between them",
-                args.case.display()
-            )));
+    match kind {
+        Kind::Coupled => run_coupled_case(args, case, transport, deadline_s),
+        Kind::Fem => run_fem(args, case),
+        Kind::Sph => {
+            if transport == Transport::Shm && !args.quiet {
+                eprintln!(
+                    "note: `{}` is a single-solver case; --transport shm has nothing to connect",
+                    case.case.name
+                );
+            }
+            run_sph(args, case).map(|_| ())
         }
-        return run_fem(args, case);
     }
-    if transport == Transport::Shm && !args.quiet {
-        eprintln!(
-            "note: `{}` is a single-solver case; --transport shm has nothing to connect",
-            case.case.name
-        );
-    }
-    run_sph(args, case).map(|_| ())
 }
 
 /// `coupler stress`: runs the suite's variants one after the other and writes the table.
@@ -521,6 +597,56 @@ fn stress(
     if failed > 0 {
         return Err(CliError::Failed(format!(
             "{failed} of {} stress variants failed (see {})",
+            results.len(),
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
+/// `coupler stress --faults`: runs the fault campaign and writes its table.
+fn fault_campaign(
+    out: &std::path::Path,
+    quick: bool,
+    cases: &std::path::Path,
+    only: Option<&str>,
+    timeout_s: f64,
+) -> Result<(), CliError> {
+    use hvi_coupler::faults;
+    if !(timeout_s.is_finite() && timeout_s > 0.0) {
+        return Err(CliError::Usage(format!(
+            "--timeout-s must be a positive number of seconds, got {timeout_s}"
+        )));
+    }
+    let campaign = faults::Campaign {
+        exe: std::env::current_exe()
+            .map_err(|e| CliError::Failed(format!("cannot find the coupler executable: {e}")))?,
+        cases: cases.to_owned(),
+        out: out.to_owned(),
+        limit: Duration::from_secs_f64(timeout_s),
+    };
+    std::fs::create_dir_all(out)
+        .map_err(|e| CliError::Failed(format!("{}: {e}", out.display())))?;
+    let selected: Vec<_> = faults::cases(quick)
+        .into_iter()
+        .filter(|c| only.is_none_or(|o| c.name.contains(o)))
+        .collect();
+    let results = faults::run(&campaign, &selected);
+    let table = faults::table(&results);
+    let path = out.join("faults.md");
+    std::fs::write(
+        &path,
+        format!(
+            "# Fault campaign{}\n\n{table}",
+            if quick { " (quick)" } else { "" }
+        ),
+    )
+    .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))?;
+    say!("{table}");
+    let failed = results.iter().filter(|(_, f)| !f.passed()).count();
+    if failed > 0 {
+        return Err(CliError::Failed(format!(
+            "{failed} of {} fault cases failed (see {})",
             results.len(),
             path.display()
         )));
@@ -613,8 +739,15 @@ fn main() -> ExitCode {
             quick,
             cases,
             only,
+            faults,
             timeout_s,
-        } => stress(out, *quick, cases, only.as_deref(), *timeout_s),
+        } => {
+            if *faults {
+                fault_campaign(out, *quick, cases, only.as_deref(), *timeout_s)
+            } else {
+                stress(out, *quick, cases, only.as_deref(), *timeout_s)
+            }
+        }
         Command::Bench {
             case,
             resolutions,

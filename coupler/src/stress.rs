@@ -19,7 +19,7 @@
 //! energy error or a speed beyond the bounds of a run that claimed success.
 use std::fmt::Write as _;
 use std::io::Read as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -322,6 +322,12 @@ fn velocity_arrays(text: &str) -> Vec<f64> {
     speeds
 }
 
+/// The standard output and error of variant `v`'s run: `out/NAME.stdout.txt` and
+/// `out/NAME.stderr.txt`, beside its output folder (which the run owns and wants empty).
+fn log_files(out: &Path, v: &StressVariant) -> [PathBuf; 2] {
+    ["stdout", "stderr"].map(|s| out.join(format!("{}.{s}.txt", v.name)))
+}
+
 /// Runs one variant as `exe run …` with output in `out/NAME`, killed after `limit`.
 pub fn run_variant(
     exe: &Path,
@@ -332,6 +338,9 @@ pub fn run_variant(
 ) -> StressResult {
     let dir = out.join(&v.name);
     let _ = std::fs::remove_dir_all(&dir);
+    for log in log_files(out, v) {
+        let _ = std::fs::remove_file(log);
+    }
     let start = Instant::now();
     let outcome = match launch(exe, cases, &dir, v, limit) {
         Ok(outcome) => outcome,
@@ -353,7 +362,9 @@ fn launch(
     v: &StressVariant,
     limit: Duration,
 ) -> std::io::Result<Outcome> {
-    std::fs::create_dir_all(dir)?;
+    let out = dir.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(out)?;
+    let [stdout_log, stderr_log] = log_files(out, v);
     let mut command = Command::new(exe);
     command
         .arg("run")
@@ -362,8 +373,8 @@ fn launch(
         .arg(dir)
         .args(["--quiet", "--threads", "1"])
         .stdin(Stdio::null())
-        .stdout(std::fs::File::create(dir.join("stdout.txt"))?)
-        .stderr(std::fs::File::create(dir.join("stderr.txt"))?);
+        .stdout(std::fs::File::create(&stdout_log)?)
+        .stderr(std::fs::File::create(&stderr_log)?);
     if let Some(r) = v.resolution {
         command.args(["--resolution", r]);
     }
@@ -387,7 +398,7 @@ fn launch(
         std::thread::sleep(Duration::from_millis(20));
     };
     let mut stderr = String::new();
-    std::fs::File::open(dir.join("stderr.txt"))?.read_to_string(&mut stderr)?;
+    std::fs::File::open(&stderr_log)?.read_to_string(&mut stderr)?;
     let Some(status) = status else {
         return Ok(Outcome::Failed {
             reason: format!("no answer within {:.0} s (hang)", limit.as_secs_f64()),

@@ -50,9 +50,34 @@ pub enum FemError {
         /// The operating system's error.
         source: std::io::Error,
     },
+    /// The run was told to stop (a signal) before its end time.
+    #[error("interrupted at step {step}, t = {time:.6e} s")]
+    Interrupted {
+        /// Steps completed.
+        step: u64,
+        /// Simulated time reached (s).
+        time: f64,
+    },
     /// A checkpoint, or an output file to continue from one, is unusable.
     #[error(transparent)]
     Checkpoint(#[from] hvi_protocol::checkpoint::CheckpointError),
+}
+
+/// An FE error as a command's failure: a bad case, mesh or checkpoint is bad input
+/// (exit 2), an interrupt exits 130, anything else is a failed run (exit 1).
+impl From<FemError> for hvi_cli::CliError {
+    fn from(e: FemError) -> Self {
+        match e {
+            FemError::Checkpoint(_) | FemError::Case { .. } | FemError::Mesh(_) => {
+                Self::Usage(e.to_string())
+            }
+            FemError::Load(e) => Self::Case(e),
+            FemError::Interrupted { .. } => Self::Interrupted(e.to_string()),
+            FemError::Guard(_) | FemError::BadStep { .. } | FemError::Io { .. } => {
+                Self::Failed(e.to_string())
+            }
+        }
+    }
 }
 
 impl FemError {

@@ -3,7 +3,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use hvi_fem_solver::run::{RunOptions, run_file};
+use hvi_cli::{Claim, CliError, RunRecord};
+use hvi_fem_solver::run::RunOptions;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -45,6 +46,10 @@ enum Command {
         /// values); the outputs go on in --out.
         #[arg(long, value_name = "FILE")]
         restart: Option<PathBuf>,
+        /// Clear a non-empty output folder first (without it, a folder that holds files
+        /// is refused unless --restart continues the run in it).
+        #[arg(long)]
+        force: bool,
     },
     /// Join a coupled run as its structure (the coupler starts this with --transport shm).
     Participant {
@@ -93,27 +98,118 @@ fn participant(
     threads: usize,
     deadline_s: f64,
     allow_unsafe: bool,
-) -> Result<(), String> {
+) -> Result<(), CliError> {
     let loaded = hvi_case::load_with(
         case,
         resolution,
         set,
         &hvi_case::LoadOptions { allow_unsafe },
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| CliError::participant("loading the case", true, e))?;
     if !(deadline_s.is_finite() && deadline_s > 0.0) {
-        return Err(format!("--deadline-s must be positive, got {deadline_s}"));
+        return Err(CliError::participant(
+            "arguments",
+            true,
+            format!("--deadline-s must be a positive number of seconds, got {deadline_s}"),
+        ));
     }
     let mut p =
         hvi_fem_solver::participant::FemParticipant::new(&loaded, threads.max(1), Some(out))
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| CliError::participant("building the FE model", true, e))?;
     hvi_protocol::shm::serve_over_shm(
         &mut p,
         connect,
         hvi_fem_solver::participant::NAME,
         std::time::Duration::from_secs_f64(deadline_s),
     )
-    .map_err(|e| format!("{}: {e}", hvi_fem_solver::participant::NAME))
+    .map_err(|e| CliError::participant("serving the coupler", false, e))
+}
+
+/// The options of `fem-solver run`.
+#[derive(Debug)]
+struct RunCommand {
+    case: PathBuf,
+    out: PathBuf,
+    resolution: Option<String>,
+    set: Vec<String>,
+    threads: usize,
+    quiet: bool,
+    checkpoint_every: Option<f64>,
+    restart: Option<PathBuf>,
+    force: bool,
+}
+
+/// `fem-solver run`, as stages: check the options, load the case, and run it in an
+/// output folder the run owns ([`hvi_cli::folder::run_in`]: refused if it holds
+/// another run's files, `run.json`, `FAILED` on failure, Ctrl-C / SIGTERM / SIGHUP stop
+/// it cleanly with exit 130).
+fn run(command: RunCommand) -> Result<(), CliError> {
+    if let Some(t) = command
+        .checkpoint_every
+        .filter(|t| !(t.is_finite() && *t > 0.0))
+    {
+        return Err(CliError::Usage(format!(
+            "--checkpoint-every must be a positive number of seconds, got {t}"
+        )));
+    }
+    if command.threads == 0 {
+        return Err(CliError::Usage("--threads must be at least 1".into()));
+    }
+    let claim = match (command.force, command.restart.is_some()) {
+        (true, true) => {
+            return Err(CliError::Usage(
+                "--force and --restart exclude each other: a restart continues the outputs \
+                 that --force would clear"
+                    .into(),
+            ));
+        }
+        (true, false) => Claim::Force,
+        (false, true) => Claim::Restart,
+        (false, false) => Claim::Fresh,
+    };
+    let loaded = hvi_case::load(&command.case, command.resolution.as_deref(), &command.set)?;
+    let options = RunOptions {
+        out: Some(command.out.clone()),
+        threads: command.threads,
+        progress: !command.quiet,
+        checkpoint: hvi_protocol::checkpoint::CheckpointOptions {
+            every: command.checkpoint_every,
+            restart: command.restart.clone(),
+        },
+        stop: hvi_cli::stop_flag(),
+    };
+    let record = RunRecord {
+        case: &loaded,
+        threads: command.threads,
+        transport: "none",
+    };
+    let check = || match command.restart.as_deref() {
+        Some(path) => hvi_fem_solver::run::check_restart(&loaded, path)
+            .map_err(|e| CliError::Usage(e.to_string())),
+        None => Ok(()),
+    };
+    let summary = hvi_cli::folder::run_in(&command.out, claim, &record, check, || {
+        Ok(hvi_fem_solver::run::run(&loaded, &options)?)
+    })?;
+    if !command.quiet {
+        eprintln!(
+            "{} steps, {} elements, {:.2} s wall; metrics in {}",
+            summary.steps,
+            summary.elements,
+            summary.wall_s,
+            command.out.join("metrics.json").display()
+        );
+        for (k, v) in &summary.values.metrics {
+            match summary.values.reference.get(k) {
+                Some(r) => eprintln!(
+                    "  {k} = {v:.6} (reference {r}, {:+.2} %)",
+                    100.0 * (v - r) / r
+                ),
+                None => eprintln!("  {k} = {v:.6}"),
+            }
+        }
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -128,49 +224,18 @@ fn main() -> ExitCode {
             quiet,
             checkpoint_every,
             restart,
-        } => {
-            let options = RunOptions {
-                out: Some(out.clone()),
-                threads,
-                progress: !quiet,
-                checkpoint: hvi_protocol::checkpoint::CheckpointOptions {
-                    every: checkpoint_every,
-                    restart,
-                },
-            };
-            checkpoint_every
-                .filter(|t| !(t.is_finite() && *t > 0.0))
-                .map_or(Ok(()), |t| {
-                    Err(format!(
-                        "--checkpoint-every must be a positive number of seconds, got {t}"
-                    ))
-                })
-                .and_then(|()| {
-                    run_file(&case, resolution.as_deref(), &set, &options)
-                        .map_err(|e| e.to_string())
-                })
-                .map(|summary| {
-                    if !quiet {
-                        eprintln!(
-                            "{} steps, {} elements, {:.2} s wall; metrics in {}",
-                            summary.steps,
-                            summary.elements,
-                            summary.wall_s,
-                            out.join("metrics.json").display()
-                        );
-                        for (k, v) in &summary.values.metrics {
-                            let r = summary.values.reference.get(k);
-                            match r {
-                                Some(r) => eprintln!(
-                                    "  {k} = {v:.6} (reference {r}, {:+.2} %)",
-                                    100.0 * (v - r) / r
-                                ),
-                                None => eprintln!("  {k} = {v:.6}"),
-                            }
-                        }
-                    }
-                })
-        }
+            force,
+        } => run(RunCommand {
+            case,
+            out,
+            resolution,
+            set,
+            threads,
+            quiet,
+            checkpoint_every,
+            restart,
+            force,
+        }),
         Command::Participant {
             case,
             connect,
@@ -196,13 +261,13 @@ fn main() -> ExitCode {
             resolution,
             set,
         } => hvi_fem_solver::model::export_keyword(&case, resolution.as_deref(), &set, &out)
-            .map_err(|e| e.to_string()),
+            .map_err(CliError::from),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::FAILURE
+            ExitCode::from(e.exit_code())
         }
     }
 }

@@ -3,6 +3,8 @@
 //! `checkpoint.restart` it continues from one (the `checkpoint` submodule says how).
 use std::io::IsTerminal;
 use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use hvi_case::LoadedCase;
@@ -25,6 +27,9 @@ pub struct RunOptions {
     pub progress: bool,
     /// When to write `checkpoint.bin` (into `out`), and the checkpoint to continue from.
     pub checkpoint: hvi_protocol::checkpoint::CheckpointOptions,
+    /// Set to true (e.g. by a signal handler) to stop the run cleanly at the next step,
+    /// with a last frame.
+    pub stop: Arc<AtomicBool>,
 }
 
 /// What a finished run reports.
@@ -55,6 +60,15 @@ impl RunSummary {
     pub fn relative_energy_error(&self) -> f64 {
         self.max_energy_error / self.initial.balance().abs().max(f64::MIN_POSITIVE)
     }
+}
+
+/// Checks the checkpoint `path` that a restart of `loaded` would continue from (sound,
+/// of this case and its settings, with steps left) before the run touches its folder.
+pub fn check_restart(
+    loaded: &LoadedCase,
+    path: &Path,
+) -> Result<(), hvi_protocol::checkpoint::CheckpointError> {
+    checkpoint::check_restart(loaded, path)
 }
 
 /// Runs `loaded` from t = 0 to `time.end` with steps of `stable_dt()` (the last one
@@ -106,6 +120,16 @@ fn run_inner(loaded: &LoadedCase, options: &RunOptions) -> Result<RunSummary, Fe
     let progress = options.progress && std::io::stderr().is_terminal();
     let mut last_progress = Instant::now();
     while solver.time() < t_end * (1.0 - 1e-12) {
+        if options.stop.load(Ordering::Relaxed) {
+            if let Some(o) = out.as_mut() {
+                o.frame(&solver)?;
+                o.flush()?;
+            }
+            return Err(FemError::Interrupted {
+                step: solver.steps(),
+                time: solver.time(),
+            });
+        }
         if let Some(o) = out.as_mut()
             && cadence.as_mut().is_some_and(|k| k.due(solver.time()))
         {

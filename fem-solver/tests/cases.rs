@@ -19,6 +19,7 @@ fn run_case(name: &str) -> RunSummary {
             threads: 2,
             progress: false,
             checkpoint: Default::default(),
+            stop: Default::default(),
         },
     )
     .unwrap_or_else(|e| panic!("{e}"));
@@ -86,6 +87,7 @@ fn elastic_wave_speed_converges_at_second_order() {
                     threads: 1,
                     progress: false,
                     checkpoint: Default::default(),
+                    stop: Default::default(),
                 },
             )
             .unwrap_or_else(|e| panic!("{e}"));

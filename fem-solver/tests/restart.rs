@@ -14,6 +14,7 @@ fn options(out: &Path, checkpoint: CheckpointOptions) -> RunOptions {
         threads: 2,
         progress: false,
         checkpoint,
+        stop: Default::default(),
     }
 }
 

@@ -49,15 +49,38 @@ pub fn run_participant(args: &ParticipantArgs) -> Result<(), CliError> {
 }
 
 /// A run that did not complete as a command's failure: an unusable checkpoint is bad
-/// input (exit 2), anything else a failed run (exit 1).
+/// input (exit 2), an interrupt exits 130, anything else is a failed run (exit 1).
 fn run_error(e: RunError) -> CliError {
     match e {
         RunError::Output(OutputError::Checkpoint(_)) => CliError::Usage(e.to_string()),
+        RunError::Interrupted { .. } => CliError::Interrupted(e.to_string()),
         _ => CliError::Failed(e.to_string()),
     }
 }
 
-/// Runs an SPH case from the command line and prints its metrics table.
+/// `sph-solver run`: loads the case and runs it ([`run_sph`]) in an output folder the
+/// run owns ([`hvi_cli::folder::run_in`]).
+pub fn run_sph_command(args: &RunArgs) -> Result<(), CliError> {
+    let claim = args.claim()?;
+    let case = args.load()?;
+    let record = hvi_cli::RunRecord {
+        case: &case,
+        threads: args.thread_count()?,
+        transport: "none",
+    };
+    let check = || match args.restart.as_deref() {
+        Some(path) => {
+            crate::run::check_restart(&case, path).map_err(|e| CliError::Usage(e.to_string()))
+        }
+        None => Ok(()),
+    };
+    hvi_cli::folder::run_in(&args.out_dir(&case), claim, &record, check, || {
+        run_sph(args, &case).map(|_| ())
+    })
+}
+
+/// Runs an SPH case from the command line and prints its metrics table (the folder
+/// is the caller's to own).
 pub fn run_sph(args: &RunArgs, case: &LoadedCase) -> Result<MetricsReport, CliError> {
     let out = args.out_dir(case);
     let options = RunOptions {

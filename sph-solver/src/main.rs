@@ -3,7 +3,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use hvi_cli::{CliError, ParticipantArgs, RunArgs};
-use hvi_sph_solver::commands::{run_participant, run_sph};
+use hvi_sph_solver::commands::{run_participant, run_sph_command};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -27,10 +27,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), CliError> = match &cli.command {
-        Command::Run(args) => args
-            .load()
-            .and_then(|case| run_sph(args, &case))
-            .map(|_| ()),
+        Command::Run(args) => run_sph_command(args),
         Command::Participant(args) => run_participant(args),
     };
     match result {

@@ -92,6 +92,12 @@ fn write_failure(out: &Path, message: &str) {
     let _ = std::fs::write(out.join("FAILED"), format!("{message}\n"));
 }
 
+/// Checks the checkpoint `path` that a restart of `case` would continue from (sound,
+/// of this case and its settings, with steps left) before the run touches its folder.
+pub fn check_restart(case: &LoadedCase, path: &Path) -> Result<(), CheckpointError> {
+    checkpoint::check_restart(case, path)
+}
+
 /// Runs `case` and writes its outputs; returns the metrics report.
 pub fn run_case(case: &LoadedCase, options: &RunOptions) -> Result<MetricsReport, RunError> {
     let out = &options.out;

@@ -333,7 +333,7 @@ fn ctrl_c_stops_a_shared_memory_run_cleanly() {
         use std::io::Read;
         let _ = e.read_to_string(&mut err);
     }
-    assert_eq!(status.code(), Some(1), "{err}");
+    assert_eq!(status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted at step"), "{err}");
     assert!(out.join("FAILED").is_file() && !out.join("metrics.json").exists());
     assert!(child_of(pid, "sph-solver").is_none() && child_of(pid, "fem-solver").is_none());

@@ -3,6 +3,9 @@
 mod bad_input;
 mod bench;
 mod coupled;
+mod exit_codes;
+mod faults;
+mod folder;
 mod guards;
 mod hybrid;
 mod interrupt;

@@ -113,7 +113,8 @@ fn outputs(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     fn walk(root: &Path, dir: &Path, found: &mut Vec<(PathBuf, Vec<u8>)>) {
         for e in std::fs::read_dir(dir).expect("folder").flatten() {
             let (path, name) = (e.path(), e.file_name());
-            let timed = dir == root && (name == "metrics.json" || name == "report.md");
+            let timed = dir == root
+                && (name == "metrics.json" || name == "report.md" || name == "run.json");
             if path.is_dir() {
                 walk(root, &path, found);
             } else if name != "checkpoint.bin" && name != "timing.json" && !timed {

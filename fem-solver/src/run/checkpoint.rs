@@ -54,6 +54,15 @@ struct RunCheckpoint {
     output: OutputMark,
 }
 
+/// Checks, before anything changes in the output folder, that `path` is a sound
+/// checkpoint of this run with steps left ([`checkpoint::check_restart`]).
+pub(super) fn check_restart(
+    loaded: &LoadedCase,
+    path: &Path,
+) -> Result<(), checkpoint::CheckpointError> {
+    checkpoint::check_restart(path, &header(loaded, 0, 0.0), loaded.case.time.end).map(|_| ())
+}
+
 fn header(loaded: &LoadedCase, step: u64, time: f64) -> Header {
     Header {
         case: loaded.case.name.clone(),

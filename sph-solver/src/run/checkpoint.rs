@@ -82,6 +82,15 @@ pub(super) struct RunCheckpoint {
     frames: Vec<(f64, String)>,
 }
 
+/// Checks, before anything changes in the output folder, that `path` is a sound
+/// checkpoint of this run with steps left ([`checkpoint::check_restart`]).
+pub(super) fn check_restart(
+    case: &LoadedCase,
+    path: &Path,
+) -> Result<(), checkpoint::CheckpointError> {
+    checkpoint::check_restart(path, &header(case, 0, 0.0), case.case.time.end).map(|_| ())
+}
+
 fn header(case: &LoadedCase, step: u64, time: f64) -> Header {
     Header {
         case: case.case.name.clone(),
