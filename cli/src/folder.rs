@@ -46,14 +46,16 @@ pub fn version() -> String {
 }
 
 /// How a run may treat an output folder that already holds files.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Claim {
     /// The folder must be missing or empty.
     Fresh,
     /// `--force`: whatever the folder holds is removed first.
     Force,
-    /// `--restart`: the run continues the outputs in the folder.
-    Restart,
+    /// `--restart FILE`: the run continues the outputs in the folder, which must be
+    /// empty or the folder that holds FILE (a restart never mixes its outputs into
+    /// another run's).
+    Restart(PathBuf),
 }
 
 /// What [`RunFolder::begin`] records in `run.json` besides the command line, the
@@ -99,8 +101,16 @@ impl RunFolder {
         };
         let others = folder.entries()?;
         match claim {
-            Claim::Restart => {}
-            Claim::Fresh if others.is_empty() => {}
+            _ if others.is_empty() => {}
+            Claim::Restart(file) if holds(dir, &file) => {}
+            Claim::Restart(file) => {
+                return Err(CliError::Usage(format!(
+                    "{}: output folder not empty and not the folder of the checkpoint {}; a \
+                     restart continues the run in its own folder or writes into an empty one",
+                    dir.display(),
+                    file.display()
+                )));
+            }
             Claim::Fresh => {
                 return Err(CliError::Usage(format!(
                     "{}: output folder not empty ({} entries, e.g. `{}`); --force clears it, \
@@ -345,6 +355,18 @@ fn take_lock(dir: &Path) -> Result<File, CliError> {
     )))
 }
 
+/// Whether `file` lies in the folder `dir` (the same folder, however named).
+fn holds(dir: &Path, file: &Path) -> bool {
+    let parent = match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    match (dir.canonicalize(), parent.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
 /// `--force` never clears the working folder or a folder above it.
 fn refuse_to_clear_ancestor(dir: &Path) -> Result<(), CliError> {
     let (Ok(dir), Ok(cwd)) = (dir.canonicalize(), std::env::current_dir()) else {
@@ -435,7 +457,15 @@ mod tests {
             "a refusal removes nothing"
         );
         assert!(!dir.join(LOCK_FILE).exists(), "a refusal leaves no lock");
-        drop(RunFolder::claim(&dir, Claim::Restart).unwrap());
+        let foreign = std::env::temp_dir()
+            .join("elsewhere")
+            .join("checkpoint.bin");
+        let e = RunFolder::claim(&dir, Claim::Restart(foreign)).unwrap_err();
+        assert!(
+            e.to_string().contains("not the folder of the checkpoint"),
+            "{e}"
+        );
+        drop(RunFolder::claim(&dir, Claim::Restart(dir.join("checkpoint.bin"))).unwrap());
         assert!(
             dir.join("metrics.json").exists(),
             "a restart claim keeps the files"
@@ -453,7 +483,7 @@ mod tests {
     fn a_held_folder_is_refused_with_the_holders_pid() {
         let dir = scratch("lock");
         let first = RunFolder::claim(&dir, Claim::Fresh).unwrap();
-        let e = RunFolder::claim(&dir, Claim::Restart).unwrap_err();
+        let e = RunFolder::claim(&dir, Claim::Restart(dir.join("checkpoint.bin"))).unwrap_err();
         assert_eq!(e.exit_code(), 2);
         assert!(
             e.to_string()

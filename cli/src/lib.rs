@@ -168,15 +168,15 @@ impl RunArgs {
     /// How this run may treat a non-empty output folder (`--force`, `--restart`);
     /// both at once is refused.
     pub fn claim(&self) -> Result<Claim, CliError> {
-        match (self.force, self.restart.is_some()) {
-            (true, true) => Err(CliError::Usage(
+        match (self.force, &self.restart) {
+            (true, Some(_)) => Err(CliError::Usage(
                 "--force and --restart exclude each other: a restart continues the outputs \
                  that --force would clear"
                     .into(),
             )),
-            (true, false) => Ok(Claim::Force),
-            (false, true) => Ok(Claim::Restart),
-            (false, false) => Ok(Claim::Fresh),
+            (true, None) => Ok(Claim::Force),
+            (false, Some(file)) => Ok(Claim::Restart(file.clone())),
+            (false, None) => Ok(Claim::Fresh),
         }
     }
 

@@ -155,17 +155,17 @@ fn run(command: RunCommand) -> Result<(), CliError> {
     if command.threads == 0 {
         return Err(CliError::Usage("--threads must be at least 1".into()));
     }
-    let claim = match (command.force, command.restart.is_some()) {
-        (true, true) => {
+    let claim = match (command.force, &command.restart) {
+        (true, Some(_)) => {
             return Err(CliError::Usage(
                 "--force and --restart exclude each other: a restart continues the outputs \
                  that --force would clear"
                     .into(),
             ));
         }
-        (true, false) => Claim::Force,
-        (false, true) => Claim::Restart,
-        (false, false) => Claim::Fresh,
+        (true, None) => Claim::Force,
+        (false, Some(file)) => Claim::Restart(file.clone()),
+        (false, None) => Claim::Fresh,
     };
     let loaded = hvi_case::load(&command.case, command.resolution.as_deref(), &command.set)?;
     let options = RunOptions {

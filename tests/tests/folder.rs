@@ -136,6 +136,29 @@ fn a_refused_restart_changes_nothing() {
 }
 
 #[test]
+fn a_restart_does_not_write_into_another_runs_folder() {
+    let root = scratch("folder-foreign-restart");
+    let (a, b) = (root.join("a"), root.join("b"));
+    for (dir, extra) in [(&a, &["--checkpoint-every", "1.7e-6"][..]), (&b, &[][..])] {
+        let o = fe(dir, extra);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let before = snapshot(&b);
+    let file = a.join("checkpoint.bin");
+    let file_s = file.to_str().expect("utf-8 path");
+    let b_s = b.to_str().expect("utf-8 path");
+    refused(
+        &fe(&b, &["--restart", file_s]),
+        &[b_s, "not the folder of the checkpoint"],
+    );
+    assert!(
+        snapshot(&b) == before,
+        "the refused restart changed the folder"
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
 fn an_interrupted_restart_in_place_leaves_failed_and_no_old_result() {
     let out = scratch("folder-failed-restart");
     let o = fe(&out, &["--checkpoint-every", "1.7e-6"]);
