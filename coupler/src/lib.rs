@@ -6,6 +6,7 @@ pub mod ballistic;
 pub mod bench;
 pub mod checkpoint;
 pub mod coupled;
+pub mod faults;
 pub mod geometry;
 pub mod interface;
 pub mod launch;

@@ -71,6 +71,10 @@ impl Default for WireHeader {
     }
 }
 
+mod dead_runs;
+
+pub use dead_runs::{DeadRuns, remove_dead_runs};
+
 /// The coupler's name, as a participant reports it in errors.
 const COUPLER: &str = "coupler";
 /// Unread messages a subscriber holds. Lockstep needs one; the second leaves room for a
