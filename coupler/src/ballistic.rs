@@ -278,8 +278,10 @@ fn run_try(
     if let Some(perforated) = finished_verdict(&dir) {
         return Ok(done(perforated, true));
     }
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-    let log = dir.join("log.txt");
+    // The run owns its folder (a non-empty one is refused): the log goes beside it, and
+    // an unfinished try left by an interrupted study is cleared with --force.
+    std::fs::create_dir_all(&spec.out).map_err(io(&spec.out))?;
+    let log = PathBuf::from(format!("{}.log", dir.display()));
     let status = gate.run(|| {
         let file = std::fs::File::create(&log).map_err(io(&log))?;
         let err = file.try_clone().map_err(io(&log))?;
@@ -296,11 +298,17 @@ fn run_try(
         {
             cmd.arg("--set").arg(s);
         }
-        cmd.args(["--threads", &spec.threads.to_string(), "--quiet", "--out"])
-            .arg(&dir)
-            .stdin(Stdio::null())
-            .stdout(file)
-            .stderr(err);
+        cmd.args([
+            "--threads",
+            &spec.threads.to_string(),
+            "--quiet",
+            "--force",
+            "--out",
+        ])
+        .arg(&dir)
+        .stdin(Stdio::null())
+        .stdout(file)
+        .stderr(err);
         cmd.status().map_err(io(&spec.exe))
     })?;
     let failed = |message: String| StudyError::Try {
