@@ -203,10 +203,11 @@ mod tests {
 
     #[test]
     fn the_eta_extrapolates_wall_time_per_simulated_second_since_the_start() {
+        let close = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() <= 1e-9 * b.max(1.0));
         // 10 s of wall for 5 µs of 20 µs: 30 s to go.
-        assert_eq!(eta(10.0, 5e-6, 0.0, 20e-6), Some(30.0));
+        assert!(close(eta(10.0, 5e-6, 0.0, 20e-6), 30.0));
         // A restart from 4 µs: 10 s of wall for 1 µs, 15 µs to go.
-        assert_eq!(eta(10.0, 5e-6, 4e-6, 20e-6), Some(150.0));
+        assert!(close(eta(10.0, 5e-6, 4e-6, 20e-6), 150.0));
         assert_eq!(eta(10.0, 0.0, 0.0, 20e-6), None);
         assert_eq!(eta(10.0, 25e-6, 0.0, 20e-6), Some(0.0));
     }
