@@ -24,6 +24,7 @@ pub mod coupling;
 pub mod fem;
 pub mod guards;
 mod keypath;
+pub mod lattice;
 mod overrides;
 pub mod schema;
 mod validate;
@@ -632,6 +633,20 @@ impl Ctx<'_> {
                 &format!("{message} (from {})", origin.describe()),
             ),
             None => CaseError::new(file, key_text(path), self.source.map.line_of(path), message),
+        }
+    }
+
+    /// [`Ctx::err`] about a value that holds others (a part's `shape`): when no override
+    /// set the value itself but one set something inside it, names that override.
+    pub(crate) fn err_within(&self, path: &KeyPath, message: &str) -> CaseError {
+        match (self.origins.setting(path), self.origins.below(path)) {
+            (None, Some(origin)) => CaseError::new(
+                self.source.file,
+                key_text(path),
+                self.source.origin_line(origin),
+                &format!("{message} (from {})", origin.describe()),
+            ),
+            _ => self.err(path, message),
         }
     }
 

@@ -40,6 +40,15 @@ impl Checker<'_, '_> {
         Err(self.ctx.err(path, message))
     }
 
+    /// [`Checker::ensure`] on a value that holds others ([`Ctx::err_within`]).
+    fn ensure_within(&self, ok: bool, path: &KeyPath, message: impl FnOnce() -> String) -> Check {
+        if ok {
+            Ok(())
+        } else {
+            Err(self.ctx.err_within(path, &message()))
+        }
+    }
+
     fn ensure(&self, ok: bool, path: &KeyPath, message: impl FnOnce() -> String) -> Check {
         if ok {
             Ok(())
@@ -95,12 +104,14 @@ pub(crate) fn check_case(case: &Case, options: &LoadOptions, ctx: &Ctx<'_>) -> C
     check_sph(case, options, &c)?;
     check_fem_cfl(case, options, &c)?;
     check_guards(case, &c)?;
+    check_name(case, &c)?;
     check_parts(case, &c)?;
     check_metrics(case, &c)?;
     check_symmetry(case, &c)?;
     if let Some(b) = &case.deactivation_box {
         c.box_bounds(&b.min, &b.max, &KeyPath::keys(&["deactivation_box"]))?;
     }
+    check_lattices(case, &c)?;
     for (name, v) in &case.reference {
         c.finite(*v, &KeyPath::keys(&["reference", name]))?;
     }
@@ -110,6 +121,86 @@ pub(crate) fn check_case(case: &Case, options: &LoadOptions, ctx: &Ctx<'_>) -> C
             &KeyPath::keys(&["default_resolution"]),
             || format!("`{name}` is not a preset in `resolutions`"),
         )?;
+    }
+    Ok(())
+}
+
+/// Longest case name (characters).
+const NAME_MAX: usize = 100;
+
+/// The case `name` names the default output folder (`runs/<name>-<resolution>`), so it
+/// must be a plain file name: 1 to [`NAME_MAX`] characters out of `A–Z a–z 0–9 . _ -`,
+/// not starting with `.` or `-` (no path separator, no `..`, no hidden file, no option).
+fn check_name(case: &Case, c: &Checker<'_, '_>) -> Check {
+    let name = &case.name;
+    let safe = |ch: char| ch.is_ascii_alphanumeric() || matches!(ch, '.' | '_' | '-');
+    c.ensure(
+        !name.is_empty()
+            && name.chars().count() <= NAME_MAX
+            && name.chars().all(safe)
+            && !name.starts_with(['.', '-']),
+        &KeyPath::keys(&["name"]),
+        || {
+            format!(
+                "{name:?} is not a safe file name: use 1 to {NAME_MAX} of the characters \
+                 A-Z a-z 0-9 . _ - (not starting with . or -); it names the output folder"
+            )
+        },
+    )
+}
+
+/// Each SPH part's lattice ([`crate::lattice`]): at least one particle, inside the
+/// deactivation box, and no two parts sharing volume. Two parts overlap when their
+/// shapes interpenetrate by more than half the smaller of their spacings
+/// ([`crate::lattice::overlap_depth`]): parts that touch (a flyer on its target, whose
+/// outer lattice layers lie half a spacing off the common face) pass, a part placed
+/// inside or across another (its particles on top of the other's, double the density)
+/// is refused.
+fn check_lattices(case: &Case, c: &Checker<'_, '_>) -> Check {
+    use crate::lattice;
+    let spacing = |p: &Part| p.spacing.or(case.sph.spacing).unwrap_or(f64::NAN);
+    for (i, part) in case.parts.iter().enumerate() {
+        let base = KeyPath::default().k("parts").i(i);
+        let dx = spacing(part);
+        let count = lattice::count(&part.shape, dx, &case.symmetry);
+        c.ensure_within(count.points > 0.0, &base.k("shape"), || {
+            let why = if lattice::count(&part.shape, dx, &[]).points > 0.0 {
+                "the symmetry planes cut all of it away"
+            } else {
+                "the shape holds no lattice point at that spacing (too small)"
+            };
+            format!(
+                "part `{}` yields no particles at spacing {dx} m: {why}",
+                part.name
+            )
+        })?;
+        if let Some(b) = &case.deactivation_box {
+            c.ensure_within(
+                lattice::meets_box(&part.shape, &case.symmetry, &b.min, &b.max),
+                &base.k("shape"),
+                || {
+                    format!(
+                        "part `{}` lies wholly outside the deactivation box {} .. {}: \
+                         every particle would be removed at the start",
+                        part.name,
+                        fmt_vec(&b.min),
+                        fmt_vec(&b.max)
+                    )
+                },
+            )?;
+        }
+        for (j, other) in case.parts.iter().enumerate().take(i) {
+            let tolerance = 0.5 * dx.min(spacing(other));
+            let depth = lattice::overlap_depth(&other.shape, &part.shape, &case.symmetry);
+            c.ensure_within(depth <= tolerance, &base.k("shape"), || {
+                format!(
+                    "part `{}` overlaps part `{}` (`parts[{j}]`) by {depth:.3e} m, more than \
+                     half a spacing ({tolerance:.3e} m): their particles would double the \
+                     density there",
+                    part.name, other.name
+                )
+            })?;
+        }
     }
     Ok(())
 }

@@ -583,7 +583,10 @@ fn override_addressing_by_name_and_index() {
         None,
         &sets(&[
             "parts.projectile.velocity=[0, 0, 7000]",
+            // A plane normal to z that keeps the projectile (z < 0) and half the plate.
             "symmetry.1.axis=z",
+            "symmetry.1.position=0.5e-3",
+            "symmetry.1.keep=below",
             "description=quick look",
         ]),
     )

@@ -3,3 +3,4 @@
 mod common;
 mod fuzz;
 mod load;
+mod refusals;

@@ -308,6 +308,12 @@ pub fn build_particles(
         let material_index = material_of(material_names, part)?;
         let material = &materials[material_index];
         let lattice = fill_shape(&part.shape, dx, &case.symmetry);
+        if lattice.points.is_empty() {
+            return Err(SphError::Setup(format!(
+                "part `{}` yields no particles at spacing {dx} m",
+                part.name
+            )));
+        }
         let mass = material.density * lattice.volume_per_point;
         let h0 = case.sph.h_factor * dx;
         for p in &lattice.points {
@@ -387,5 +393,63 @@ mod tests {
         let l = fill_shape(&shape, 0.1, &[plane(Axis::X)]);
         assert_eq!(l.points.len(), 10 * 20 * 2);
         assert!(l.points.iter().all(|p| p[0] > 0.0));
+    }
+
+    /// `hvi_case::lattice::count`, which `load` and `check` use to refuse empty parts
+    /// and to size a run before building it, gives exactly the number of points this
+    /// lattice holds, for spheres, boxes and cylinders of any size against the spacing,
+    /// anywhere against up to two symmetry planes.
+    #[test]
+    fn the_analytic_count_matches_the_lattice() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let axes = [Axis::X, Axis::Y, Axis::Z];
+        for case in 0..400 {
+            let dx = 0.05 + 0.2 * uniform();
+            let size = if case % 7 == 0 { 0.3 } else { 2.0 } * dx * (0.1 + 4.0 * uniform());
+            let at = |u: f64| [u - 0.5, 0.3 * u, -0.2 * u];
+            let shape = match case % 3 {
+                0 => Shape::Sphere {
+                    center: at(uniform()),
+                    radius: size,
+                },
+                1 => {
+                    let min = at(uniform());
+                    Shape::Box {
+                        min,
+                        max: [min[0] + size, min[1] + 0.7 * size, min[2] + 1.3 * size],
+                    }
+                }
+                _ => Shape::Cylinder {
+                    base: at(uniform()),
+                    axis: axes[case % 3],
+                    radius: size,
+                    length: 1.5 * size,
+                },
+            };
+            let planes: Vec<SymmetryPlane> = (0..case % 3)
+                .map(|k| SymmetryPlane {
+                    axis: axes[(case / 3 + k) % 3],
+                    position: if case % 5 == 0 { 0.0 } else { uniform() - 0.5 },
+                    keep: if uniform() < 0.5 {
+                        Side::Above
+                    } else {
+                        Side::Below
+                    },
+                })
+                .collect();
+            let counted = hvi_case::lattice::count(&shape, dx, &planes);
+            let built = fill_shape(&shape, dx, &planes).points.len();
+            assert!(counted.exact, "{shape:?}");
+            assert_eq!(
+                counted.points, built as f64,
+                "{shape:?} at {dx} with {planes:?}"
+            );
+        }
     }
 }
