@@ -27,6 +27,7 @@ mod keypath;
 pub mod lattice;
 mod overrides;
 pub mod schema;
+pub mod sizes;
 mod validate;
 
 pub use schema::*;

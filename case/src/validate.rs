@@ -2,6 +2,7 @@
 use std::collections::BTreeMap;
 
 use crate::keypath::KeyPath;
+use crate::sizes::{MAX_FRAMES, MAX_HISTORY_ROWS};
 use crate::{Axis, Case, CaseError, Ctx, LoadOptions, MetricsSettings, Part, Shape, Side};
 
 type Check = Result<(), CaseError>;
@@ -228,6 +229,24 @@ fn check_time(case: &Case, c: &Checker<'_, '_>) -> Check {
     c.positive(t.output_interval, &key("output_interval"), " (s)")?;
     c.non_negative(t.history_interval, &key("history_interval"), " (s)")?;
     c.positive(t.measure, &key("measure"), " (s, after first contact)")?;
+    let frames = (t.end / t.output_interval).floor() + 1.0;
+    c.ensure(frames <= MAX_FRAMES, &key("output_interval"), || {
+        format!(
+            "gives {frames:.3e} frames to time.end ({}), above the limit of {MAX_FRAMES}: \
+             raise time.output_interval",
+            fmt_time(t.end)
+        )
+    })?;
+    if t.history_interval > 0.0 {
+        let rows = t.end / t.history_interval;
+        c.ensure(rows <= MAX_HISTORY_ROWS, &key("history_interval"), || {
+            format!(
+                "gives {rows:.3e} history rows to time.end ({}), above the limit of \
+                 {MAX_HISTORY_ROWS:e}: raise time.history_interval",
+                fmt_time(t.end)
+            )
+        })?;
+    }
     let contact = contact_time(case);
     if let Some((tc, path)) = &contact {
         c.non_negative(*tc, path, " (s)")?;

@@ -10,6 +10,8 @@
 //! participant's. What drives a solver from these options stays with the solver
 //! (`hvi_sph_solver::commands`: `run_sph`, `run_participant`).
 
+pub mod budget;
+
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -48,6 +50,9 @@ pub struct RunArgs {
     /// the same case, preset and --set values); the outputs go on in --out.
     #[arg(long, value_name = "FILE")]
     pub restart: Option<PathBuf>,
+    /// `--max-memory`, `--max-disk`.
+    #[command(flatten)]
+    pub budget: budget::BudgetArgs,
 }
 
 /// A failed command: bad input (exit 2) or a run that did not complete (exit 1).
@@ -103,29 +108,24 @@ impl CliError {
     }
 }
 
-/// Worker threads: `threads`, or every core.
+/// Worker threads: `threads` (at most [`budget::THREADS_PER_CORE`] per core), or every
+/// core.
 pub fn thread_count(threads: Option<usize>) -> Result<usize, CliError> {
-    match threads {
-        Some(0) => Err(CliError::Usage("--threads must be at least 1".into())),
-        Some(n) => Ok(n),
-        None => Ok(std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)),
-    }
+    budget::thread_count(threads)
 }
 
 impl RunArgs {
-    /// Loads the case with the presets and overrides of these arguments.
+    /// Loads the case with the presets and overrides of these arguments, and refuses
+    /// one whose estimated memory or outputs exceed the limits ([`budget`]).
     pub fn load(&self) -> Result<LoadedCase, CliError> {
         let options = LoadOptions {
             allow_unsafe: self.allow_unsafe,
         };
-        Ok(hvi_case::load_with(
-            &self.case,
-            self.resolution.as_deref(),
-            &self.set,
-            &options,
-        )?)
+        let loaded =
+            hvi_case::load_with(&self.case, self.resolution.as_deref(), &self.set, &options)?;
+        let sizes = hvi_case::sizes::Sizes::of(&loaded);
+        self.budget.check(&sizes, &self.out_dir(&loaded))?;
+        Ok(loaded)
     }
 
     /// The output folder: `--out`, or `runs/<case name>-<resolution>`.

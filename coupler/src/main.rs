@@ -1,7 +1,6 @@
 //! `coupler`: the hvi-cosim user command. Runs SPH-only, FE-only and coupled cases,
 //! checks case files without running them, and plays mock partners.
 use std::process::ExitCode;
-use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use hvi_case::LoadOptions;
@@ -112,6 +111,9 @@ enum Command {
         /// Skip the load-time stability checks.
         #[arg(long = "unsafe")]
         allow_unsafe: bool,
+        /// `--max-memory`, `--max-disk` (checked as `run` would).
+        #[command(flatten)]
+        budget: hvi_cli::budget::BudgetArgs,
     },
     /// Draw the PNG plots of a finished run folder into DIR/plots (energy and gauge
     /// histories, debris side views, mass–velocity histogram, FE von Mises fringes), or
@@ -146,13 +148,43 @@ fn plots(dir: &std::path::Path, case: Option<&std::path::Path>) -> Result<(), Cl
     Ok(())
 }
 
+/// Most steps `check` accepts for either solver's estimate: beyond this a material or a
+/// spacing is off by orders of magnitude (the shipped cases take 300 to 6 000).
+const MAX_STEPS: f64 = 1.0e9;
+
+/// Refuses an estimated step count above [`MAX_STEPS`] (or not a number).
+fn check_steps(solver: &str, end: f64, dt: f64) -> Result<u64, CliError> {
+    let steps = (end / dt).ceil();
+    if steps.is_finite() && (0.0..=MAX_STEPS).contains(&steps) {
+        Ok(steps as u64)
+    } else {
+        Err(CliError::Usage(format!(
+            "{solver}: time.end {end:.3e} s over a stable step of {dt:.3e} s is {steps:.3e} steps, \
+             more than {MAX_STEPS:e}: check the materials' stiffness and the spacing"
+        )))
+    }
+}
+
+/// Particle-steps and element-steps per second and thread measured on the whipple-7.1
+/// coarse run (docs/bench/run-times.md): the wall-time estimate of `check`.
+const PARTICLE_STEPS_PER_S: f64 = 2.2e5;
+const ELEMENT_STEPS_PER_S: f64 = 1.1e6;
+
 fn check(
     case: &std::path::Path,
     resolution: Option<&str>,
     set: &[String],
     allow_unsafe: bool,
+    budget: &hvi_cli::budget::BudgetArgs,
 ) -> Result<(), CliError> {
     let loaded = hvi_case::load_with(case, resolution, set, &LoadOptions { allow_unsafe })?;
+    let sizes = hvi_case::sizes::Sizes::of(&loaded);
+    let out = std::path::PathBuf::from("runs").join(format!(
+        "{}-{}",
+        loaded.case.name,
+        loaded.resolution.as_deref().unwrap_or("default")
+    ));
+    budget.check(&sizes, &out)?;
     let c = &loaded.case;
     say!(
         "case {} ({}): {}",
@@ -203,12 +235,16 @@ fn check(
     if let Some(b) = &c.deactivation_box {
         say!("  deactivation box {:?} .. {:?} m", b.min, b.max);
     }
+    let sph_steps = if scene.particles > 0 {
+        check_steps("SPH", c.time.end, scene.estimated_dt)?
+    } else {
+        0
+    };
     say!(
-        "  total: {} particles; estimated dt {:.3e} s, about {} steps, about {:.0} MiB",
+        "  total: {} particles; estimated dt {:.3e} s, about {} steps",
         scene.particles,
         scene.estimated_dt,
-        scene.estimated_steps,
-        scene.estimated_memory as f64 / (1024.0 * 1024.0)
+        sph_steps
     );
     for (i, interface) in c.interfaces.iter().enumerate() {
         match interface {
@@ -232,6 +268,7 @@ fn check(
     if let Some(m) = &c.mock {
         say!("  mock partner: {m:?}");
     }
+    let mut element_steps = 0.0;
     if let Some(model) = &c.fem {
         let fem = hvi_fem_solver::FemSolver::new(&loaded, 1)
             .map_err(|e| CliError::Usage(e.to_string()))?;
@@ -265,18 +302,28 @@ fn check(
             );
         }
         let dt = fem.stable_dt();
+        let fe_steps = check_steps("FE", c.time.end, dt)?;
         say!(
             "  FE: {} elements, {} nodes; stable dt {:.3e} s (smallest element), about {} steps",
             fem.element_count(),
             fem.positions().len(),
             dt,
-            if dt > 0.0 {
-                (c.time.end / dt).ceil() as u64
-            } else {
-                0
-            }
+            fe_steps
         );
+        element_steps = fe_steps as f64 * fem.element_count() as f64;
     }
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+    let wall = (sph_steps as f64 * scene.particles as f64 / PARTICLE_STEPS_PER_S
+        + element_steps / ELEMENT_STEPS_PER_S)
+        / threads;
+    say!(
+        "  estimates: peak memory {}, outputs {} in {} frames, wall time about {wall:.0} s \
+         on {threads} threads (at {PARTICLE_STEPS_PER_S:.1e} particle-steps/s and \
+         {ELEMENT_STEPS_PER_S:.1e} element-steps/s per thread)",
+        hvi_cli::budget::fmt_bytes(sizes.memory_bytes),
+        hvi_cli::budget::fmt_bytes(sizes.disk_bytes),
+        sizes.frames
+    );
     Ok(())
 }
 
@@ -353,11 +400,7 @@ fn run_coupled_case(
     transport: Transport,
     deadline_s: f64,
 ) -> Result<(), CliError> {
-    if !(deadline_s.is_finite() && deadline_s > 0.0) {
-        return Err(CliError::Usage(format!(
-            "--deadline-s must be a positive number of seconds, got {deadline_s}"
-        )));
-    }
+    let deadline = hvi_cli::budget::duration("--deadline-s", deadline_s)?;
     let spec = LaunchSpec {
         case: args.case.clone(),
         resolution: args.resolution.clone(),
@@ -365,7 +408,7 @@ fn run_coupled_case(
         allow_unsafe: args.allow_unsafe,
         threads: args.thread_count()?,
         out: args.out_dir(case),
-        deadline: Duration::from_secs_f64(deadline_s),
+        deadline,
     };
     let transport = match transport {
         Transport::Threads => hvi_coupler::launch::Transport::Threads,
@@ -427,7 +470,7 @@ fn mock(args: &ParticipantArgs) -> Result<(), CliError> {
         participant.as_mut(),
         &args.connect,
         player.name(),
-        Duration::from_secs_f64(args.deadline_s),
+        hvi_cli::budget::duration("--deadline-s", args.deadline_s)?,
     )
     .map_err(|e| CliError::Failed(format!("{}: {e}", player.name())))
 }
@@ -478,11 +521,7 @@ fn stress(
     timeout_s: f64,
 ) -> Result<(), CliError> {
     use hvi_coupler::stress;
-    if !(timeout_s.is_finite() && timeout_s > 0.0) {
-        return Err(CliError::Usage(format!(
-            "--timeout-s must be a positive number of seconds, got {timeout_s}"
-        )));
-    }
+    let timeout = hvi_cli::budget::duration("--timeout-s", timeout_s)?;
     let exe = std::env::current_exe()
         .map_err(|e| CliError::Failed(format!("cannot find the coupler executable: {e}")))?;
     std::fs::create_dir_all(out)
@@ -492,7 +531,7 @@ fn stress(
         .into_iter()
         .filter(|v| only.is_none_or(|o| v.name.contains(o)))
     {
-        let r = stress::run_variant(&exe, cases, out, &v, Duration::from_secs_f64(timeout_s));
+        let r = stress::run_variant(&exe, cases, out, &v, timeout);
         eprintln!(
             "{:<28} {:>7.1} s  {}",
             v.name,
@@ -565,8 +604,7 @@ fn bench(
         case: case.to_owned(),
         resolutions: resolutions.to_vec(),
         out: out.to_owned(),
-        threads: threads
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        threads: hvi_cli::thread_count(threads)?,
         set: set.to_vec(),
     };
     let mut rows = Vec::new();
@@ -627,7 +665,8 @@ fn main() -> ExitCode {
             resolution,
             set,
             allow_unsafe,
-        } => check(case, resolution.as_deref(), set, *allow_unsafe),
+            budget,
+        } => check(case, resolution.as_deref(), set, *allow_unsafe, budget),
         Command::Plots { dir, case } => plots(dir, case.as_deref()),
     };
     match result {

@@ -6,6 +6,7 @@ mod coupled;
 mod guards;
 mod hybrid;
 mod interrupt;
+mod limits;
 mod plots;
 mod restart;
 mod shipped_cases;
