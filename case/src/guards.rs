@@ -13,6 +13,8 @@
 //! density_min = 1.0e-3    # SPH density below 1e-3 ρ0
 //! density_max = 10.0      # SPH density above 10 ρ0
 //! speed_factor = 2.0      # SPH or FE node speed above 2 (v_max + c_max) of t = 0
+//! energy_error = 0.05     # energy balance worse than 5 % fails the run at its end
+//! penetration = 0.75      # a particle 0.75 spacing behind a penalty face fails the run
 //! ```
 //!
 //! Every limit is dimensionless. NaN or infinite positions, velocities, densities and
@@ -55,6 +57,53 @@ pub struct GuardSettings {
     /// initial longitudinal sound speed). Default 2: no physical wave or jet outruns the
     /// impact speed plus the sound speed by a factor of two.
     pub speed_factor: f64,
+    /// Largest energy-balance error a finished run may report (`energy.relative_error`
+    /// of `metrics.json`, see [`energy_balance`]); a run beyond it writes its outputs
+    /// and then fails (exit 1). Default 0.05. The shipped cases stay below 0.01
+    /// (whipple-7.1 coarse 0.0015); mock-wall at `sph.cfl = 3` reaches 389.
+    pub energy_error: f64,
+    /// Deepest penetration of a particle behind a penalty face, in particle spacings
+    /// (the finest of the penalty interfaces' parts), that a finished coupled run may
+    /// report (`interface.max_penetration_m`); beyond it the run fails (exit 1), outputs
+    /// kept. The contact layer is one spacing deep, so a particle that gets near its
+    /// far side is passing through: mock-wall with the bar at 15 km/s reaches 0.999.
+    /// Default 0.75. Measured: mock-wall 0.002, hybrid-plate 0.34, whipple-7.1 coarse
+    /// 0.21 (0.083 mm).
+    pub penetration: f64,
+}
+
+/// The energy-balance error of a run (dimensionless): the largest |E(t) − E₀| over the
+/// run divided by |E₀| + W. E is the total energy of the model (kinetic, internal,
+/// hourglass and removed energy, and the interfaces' stored and spent energy), E₀ its
+/// value at the first step, and W the largest work external sources (a load history)
+/// had done on it. A model that creates energy gets an error above 1 as soon as it has
+/// more than doubled its energy; 0 when E₀ and W are both 0 and nothing changed.
+pub fn energy_balance(max_error_j: f64, initial_j: f64, external_work_j: f64) -> f64 {
+    let scale = initial_j.abs() + external_work_j.abs();
+    if scale > 0.0 {
+        max_error_j / scale
+    } else if max_error_j == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    }
+}
+
+impl GuardSettings {
+    /// The end-of-run energy guard: `Err` with one line when `relative` (from
+    /// [`energy_balance`]) exceeds `energy_error` or is not a number.
+    pub fn check_energy_balance(&self, relative: f64) -> Result<(), String> {
+        if relative.abs() <= self.energy_error {
+            Ok(())
+        } else {
+            Err(format!(
+                "energy balance error {relative:.3e} exceeds guards.energy_error = {}: the \
+                 run created or lost energy (unstable step, or a contact that failed); \
+                 outputs kept",
+                self.energy_error
+            ))
+        }
+    }
 }
 
 impl Default for GuardSettings {
@@ -66,6 +115,8 @@ impl Default for GuardSettings {
             density_min: 1.0e-3,
             density_max: 10.0,
             speed_factor: 2.0,
+            energy_error: 0.05,
+            penetration: 0.75,
         }
     }
 }

@@ -362,7 +362,9 @@ fn check_guards(case: &Case, c: &Checker<'_, '_>) -> Check {
         g.speed_factor.is_finite() && g.speed_factor > 1.0,
         &key("speed_factor"),
         || format!("must be a finite number > 1, got {}", g.speed_factor),
-    )
+    )?;
+    c.positive(g.energy_error, &key("energy_error"), "")?;
+    c.positive(g.penetration, &key("penetration"), " (particle spacings)")
 }
 
 /// Names and materials of every part, SPH (`parts[i]`) and FE (`fem.parts[i]`), with the

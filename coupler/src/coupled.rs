@@ -118,7 +118,7 @@ pub fn run_coupled(
         "energy": {
             "initial_j": e0,
             "final_total_j": last.energy(),
-            "relative_error": measured.max_energy_error / measured.energy_scale.max(f64::MIN_POSITIVE),
+            "relative_error": hvi_case::guards::energy_balance(measured.max_energy_error, measured.energy_scale, 0.0),
             "sph_kinetic_j": last.particles.kinetic,
             "sph_internal_j": last.particles.internal,
             "sph_removed_j": last.particles.removed,

@@ -382,6 +382,57 @@ fn run_fem(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<(), CliError> 
         summary.wall_s
     );
     print_metrics(&summary.json);
+    let relative = summary.relative_energy_error();
+    end_of_run_guards(case, relative, None)
+}
+
+/// The guards judged on a finished run, outputs written: the energy balance
+/// (`guards.energy_error`) and, for a coupled run, the deepest penetration behind a
+/// penalty face against `guards.penetration` spacings of the finest penalty part.
+fn end_of_run_guards(
+    case: &hvi_case::LoadedCase,
+    energy_balance: f64,
+    penetration_m: Option<f64>,
+) -> Result<(), CliError> {
+    let guards = &case.case.guards;
+    let failed = |message: String| CliError::Failed(format!("{}: {message}", case.case.name));
+    guards
+        .check_energy_balance(energy_balance)
+        .map_err(failed)?;
+    let spacing = case
+        .case
+        .interfaces
+        .iter()
+        .filter_map(|i| match i {
+            hvi_case::coupling::Interface::Penalty(p) => Some(p),
+            hvi_case::coupling::Interface::Tied(_) => None,
+        })
+        .flat_map(|p| {
+            (0..case.case.parts.len()).filter(|&k| {
+                p.sph_parts.is_empty() || p.sph_parts.contains(&case.case.parts[k].name)
+            })
+        })
+        .chain(
+            // A mock wall pushes every particle.
+            case.case
+                .mock
+                .iter()
+                .filter(|m| matches!(m, hvi_case::coupling::MockPartner::RigidWall(_)))
+                .flat_map(|_| 0..case.case.parts.len()),
+        )
+        .map(|k| case.part_spacing(k))
+        .fold(f64::INFINITY, f64::min);
+    if let Some(depth) = penetration_m
+        && spacing.is_finite()
+        && (depth.is_nan() || depth > guards.penetration * spacing)
+    {
+        return Err(failed(format!(
+            "a particle got {depth:.3e} m behind a penalty face, more than guards.penetration \
+             = {} spacing(s) ({:.3e} m): the contact did not hold; outputs kept",
+            guards.penetration,
+            guards.penetration * spacing
+        )));
+    }
     Ok(())
 }
 
@@ -445,7 +496,13 @@ fn run_coupled_case(
             .unwrap_or(f64::NAN)
     );
     print_metrics(&summary.json);
-    Ok(())
+    end_of_run_guards(
+        case,
+        summary.json["energy"]["relative_error"]
+            .as_f64()
+            .unwrap_or(f64::INFINITY),
+        summary.json["interface"]["max_penetration_m"].as_f64(),
+    )
 }
 
 /// `coupler mock`: serves the case's mock partner over shared memory.

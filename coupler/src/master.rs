@@ -69,8 +69,10 @@ pub struct CoupledRun {
     pub last: Totals,
     /// Largest |E − E₀| over the run (J).
     pub max_energy_error: f64,
-    /// Energy scale of the balance: the larger of |E₀| and the largest kinetic plus
-    /// internal energy seen (J); a run that starts at rest is judged against the latter.
+    /// Energy scale of the balance (J): |E₀| plus the largest work external sources (a
+    /// load-history mock) had done on the model, so that the balance
+    /// ([`hvi_case::guards::energy_balance`]) of a model that creates energy grows past
+    /// 1 instead of being divided by the energy it created.
     pub energy_scale: f64,
     /// Work done on the structure through the interface (J).
     pub interface_work: f64,

@@ -78,5 +78,10 @@ pub fn run_sph(args: &RunArgs, case: &LoadedCase) -> Result<MetricsReport, CliEr
     }
     let report = run_case(case, &options).map_err(run_error)?;
     print!("{}", metrics_table(&report));
+    // The energy guard on the finished run (`guards.energy_error`), outputs kept.
+    case.case
+        .guards
+        .check_energy_balance(report.energy.relative_error)
+        .map_err(|m| CliError::Failed(format!("{}: {m}", case.case.name)))?;
     Ok(report)
 }

@@ -4,6 +4,7 @@ mod bad_input;
 mod bench;
 mod coupled;
 mod guards;
+mod honest_energy;
 mod hybrid;
 mod interrupt;
 mod limits;

@@ -387,11 +387,10 @@ impl Master<'_> {
         let initial = run.initial.get_or_insert(totals).energy();
         let energy_error = totals.energy() - initial;
         run.max_energy_error = run.max_energy_error.max(energy_error.abs());
-        let (particles, structure) = (&totals.particles, &totals.structure);
-        run.energy_scale = run
-            .energy_scale
-            .max(initial.abs())
-            .max(particles.kinetic + particles.internal + structure.kinetic + structure.internal);
+        // A load history books the work it did as negative `removed` energy of its side.
+        let external_work =
+            (-totals.particles.removed).max(0.0) + (-totals.structure.removed).max(0.0);
+        run.energy_scale = run.energy_scale.max(initial.abs() + external_work);
         run.last = totals;
         energy_error
     }
