@@ -272,6 +272,7 @@ fn check(
     if let Some(model) = &c.fem {
         let fem = hvi_fem_solver::FemSolver::new(&loaded, 1)
             .map_err(|e| CliError::Usage(e.to_string()))?;
+        hvi_fem_solver::participant::check_segment_sets(&loaded, &fem)?;
         let mut per_part = vec![0_usize; model.parts.len()];
         for &p in fem.element_parts() {
             if let Some(n) = per_part.get_mut(p as usize) {

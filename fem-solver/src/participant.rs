@@ -90,6 +90,33 @@ pub fn coupled_segment_sets(loaded: &LoadedCase) -> Vec<(String, String)> {
     sets
 }
 
+/// Every FE segment set the case couples to ([`coupled_segment_sets`]) exists in the
+/// mesh of `solver`; else an error naming the key and its line, with the sets there are
+/// (also what `coupler check` reports).
+pub fn check_segment_sets(
+    loaded: &LoadedCase,
+    solver: &FemSolver,
+) -> Result<(), hvi_case::CaseError> {
+    for (key, name) in coupled_segment_sets(loaded) {
+        if solver.segment_set(&name).is_none() {
+            let known: Vec<&str> = solver
+                .mesh()
+                .segment_sets
+                .keys()
+                .map(String::as_str)
+                .collect();
+            return Err(loaded.error(
+                &key,
+                &format!(
+                    "no FE segment set named `{name}`; segment sets: {}",
+                    known.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl FemParticipant {
     /// Builds the FE model of `loaded` on `threads` threads; outputs go to `out` (its
     /// history, gauges, VTK series and metrics) when given.
@@ -100,24 +127,7 @@ impl FemParticipant {
     ) -> Result<Self, FemError> {
         let solver = FemSolver::new(loaded, threads)?;
         let sets = coupled_segment_sets(loaded);
-        for (key, name) in &sets {
-            if solver.segment_set(name).is_none() {
-                let known: Vec<&str> = solver
-                    .mesh()
-                    .segment_sets
-                    .keys()
-                    .map(String::as_str)
-                    .collect();
-                return Err(FemError::case(
-                    &loaded.path,
-                    key,
-                    format!(
-                        "no FE segment set named `{name}`; segment sets: {}",
-                        known.join(", ")
-                    ),
-                ));
-            }
-        }
+        check_segment_sets(loaded, &solver)?;
         let names: Vec<String> = sets.into_iter().map(|(_, name)| name).collect();
         let surface = InterfaceSurface::new(loaded, &solver, &names);
         let mut nodes: Vec<u32> = surface.faces().iter().flatten().copied().collect();

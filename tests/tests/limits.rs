@@ -165,3 +165,38 @@ fn check_prints_memory_disk_and_wall_time_estimates() {
         "{stdout}"
     );
 }
+
+/// Item 4: `check` exited 0 on an unknown `fe_segments` name that `run` rejected, and
+/// that error had no line.
+#[test]
+fn an_unknown_fe_segment_set_is_refused_by_check_with_its_line() {
+    let file = case("interface-pulse.toml");
+    let set = "interfaces[0].fe_segments=nope";
+    let line = refused(&["check", &file, "--set", set]);
+    assert!(
+        line.contains("key `interfaces[0].fe_segments`")
+            && line.contains("no FE segment set named `nope`")
+            && line.contains("(from --set interfaces[0].fe_segments=nope)"),
+        "{line}"
+    );
+    let text = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{e}"));
+    let dir = scratch("limits-fe-segments");
+    let bad = dir.join("interface-pulse.toml");
+    let written = text.replacen("fe_segments = \"", "fe_segments = \"nope", 1);
+    let at = written
+        .lines()
+        .position(|l| l.contains("fe_segments = \"nope"))
+        .map(|i| i + 1);
+    std::fs::write(&bad, &written).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::copy(
+        workspace().join("cases/materials.toml"),
+        dir.join("materials.toml"),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let line = refused(&["check", &bad.to_string_lossy()]);
+    let expect = format!(
+        "interface-pulse.toml:{}: key `interfaces[0].fe_segments`",
+        at.unwrap_or(0)
+    );
+    assert!(line.contains(&expect), "{line}");
+}

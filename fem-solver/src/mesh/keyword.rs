@@ -369,7 +369,14 @@ pub fn parse(text: &str, file: &Path) -> Result<(Mesh, Vec<String>), MeshError> 
     };
     let mut seen_parts: BTreeMap<u64, ()> = BTreeMap::new();
     let mut element_lines = Vec::with_capacity(raw_elements.len());
+    let mut element_first_line: HashMap<u64, usize> = HashMap::new();
     for (eid, pid, conn, line) in &raw_elements {
+        if let Some(first) = element_first_line.insert(*eid, *line) {
+            return Err(r.error(
+                *line,
+                format!("*ELEMENT_SOLID element {eid} defined twice (first on line {first})"),
+            ));
+        }
         let mut c = [0u32; 8];
         for (ci, &id) in c.iter_mut().zip(conn) {
             *ci = node(id, *line, &format!("*ELEMENT_SOLID element {eid}"))?;
@@ -539,6 +546,19 @@ cube
 
     fn parse_str(s: &str) -> Result<(Mesh, Vec<String>), MeshError> {
         parse(s, Path::new("cube.k"))
+    }
+
+    /// Issue 31: a deck with two elements of one id loaded, the second silently
+    /// standing beside the first.
+    #[test]
+    fn an_element_id_defined_twice_is_refused_with_its_line() {
+        let card =
+            "      10       1       1       2       3       4       5       6       7       8\n";
+        let text = CUBE.replace(card, &format!("{card}{card}"));
+        let e = parse_str(&text).unwrap_err();
+        let second = text.lines().position(|l| l == card.trim_end()).unwrap() + 2;
+        assert_eq!(e.line, Some(second), "{e}");
+        assert!(e.message.contains("element 10 defined twice"), "{e}");
     }
 
     #[test]
