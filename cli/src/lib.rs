@@ -11,6 +11,8 @@
 //! (`hvi_sph_solver::commands`: `run_sph`, `run_participant`).
 
 pub mod budget;
+#[cfg(test)]
+mod fuzz;
 
 use std::path::PathBuf;
 use std::sync::Arc;
