@@ -97,7 +97,8 @@ impl GuardSettings {
             Ok(())
         } else {
             Err(format!(
-                "energy balance error {relative:.3e} exceeds guards.energy_error = {}: the \
+                "stability guard: energy balance error {relative:.3e} exceeds \
+                 guards.energy_error = {}: the \
                  run created or lost energy (unstable step, or a contact that failed); \
                  outputs kept",
                 self.energy_error

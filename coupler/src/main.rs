@@ -428,7 +428,7 @@ fn end_of_run_guards(
         && (depth.is_nan() || depth > guards.penetration * spacing)
     {
         return Err(failed(format!(
-            "a particle got {depth:.3e} m behind a penalty face, more than guards.penetration \
+            "stability guard: a particle got {depth:.3e} m behind a penalty face, more than guards.penetration \
              = {} spacing(s) ({:.3e} m): the contact did not hold; outputs kept",
             guards.penetration,
             guards.penetration * spacing
