@@ -74,7 +74,76 @@ pub struct FaultCase {
 
 /// The size cases: inputs too large or empty for the solvers. The input checks add
 /// their cases here (kind `size`); [`cases`] runs them with the others.
-pub const SIZE_CASES: &[FaultCase] = &[];
+pub const SIZE_CASES: &[FaultCase] = &[
+    FaultCase {
+        name: "size-sph-spacing",
+        kind: "size",
+        quick: true,
+        run: huge_sph,
+    },
+    FaultCase {
+        name: "size-fe-mesh",
+        kind: "size",
+        quick: true,
+        run: huge_fe,
+    },
+    FaultCase {
+        name: "size-frames",
+        kind: "size",
+        quick: true,
+        run: too_many_frames,
+    },
+];
+
+/// A run that must be refused before it allocates: exit 2 with one `error:` line, no
+/// panic, no hang, and no result in its folder.
+fn refused_before_allocating(c: &Campaign, dir: &Path, case: &str, args: &[&str]) -> Findings {
+    let mut found = Findings::default();
+    let out = dir.join("run");
+    let (code, stderr) = c.run(case, &out, args, &mut found);
+    let errors = stderr.lines().filter(|l| l.starts_with("error:")).count();
+    if code != Some(2) || errors != 1 {
+        found.lost.push(format!(
+            "{case} {args:?}: exit {code:?} with {errors} error line(s), not one refusal (exit 2)"
+        ));
+    }
+    for result in ["metrics.json", "report.md", "history.csv"] {
+        if out.join(result).exists() {
+            found.lost.push(format!("a refused run wrote {result}"));
+        }
+    }
+    found
+}
+
+/// A 0.1 µm spacing: 1.5e14 bytes of particles (the allocation aborted the process).
+fn huge_sph(c: &Campaign, dir: &Path) -> Findings {
+    refused_before_allocating(
+        c,
+        dir,
+        "elastic-wave-sph.toml",
+        &["--set", "sph.spacing=1e-7"],
+    )
+}
+
+/// A 10¹⁵-element generated mesh (the allocation aborted the process).
+fn huge_fe(c: &Campaign, dir: &Path) -> Findings {
+    refused_before_allocating(
+        c,
+        dir,
+        "flyer-plate-fe.toml",
+        &["--set", "fem.parts[0].mesh.elements=[100000,100000,100000]"],
+    )
+}
+
+/// A frame every picosecond: millions of frames, hundreds of GB (it filled the disk).
+fn too_many_frames(c: &Campaign, dir: &Path) -> Findings {
+    refused_before_allocating(
+        c,
+        dir,
+        "sibeaud-sph.toml",
+        &["--set", "time.output_interval=1e-12"],
+    )
+}
 
 /// Every case of the campaign (only the short form with `quick`).
 pub fn cases(quick: bool) -> Vec<FaultCase> {
@@ -695,9 +764,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_quick_form_covers_every_kind_but_size() {
+    fn the_quick_form_covers_every_kind_but_the_kill() {
         let quick = cases(true);
-        for kind in ["signal", "concurrency", "bit-flip"] {
+        for kind in ["signal", "concurrency", "bit-flip", "size"] {
             assert!(quick.iter().any(|c| c.kind == kind), "{kind}");
         }
         let all = cases(false);

@@ -1,7 +1,6 @@
 //! `coupler`: the hvi-cosim user command. Runs SPH-only, FE-only and coupled cases,
 //! checks case files without running them, and plays mock partners.
 use std::process::ExitCode;
-use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use hvi_case::LoadOptions;
@@ -164,6 +163,9 @@ enum Command {
         /// Skip the load-time stability checks.
         #[arg(long = "unsafe")]
         allow_unsafe: bool,
+        /// `--max-memory`, `--max-disk` (checked as `run` would).
+        #[command(flatten)]
+        budget: hvi_cli::budget::BudgetArgs,
     },
     /// Draw the PNG plots of a finished run folder into DIR/plots (energy and gauge
     /// histories, debris side views, mass–velocity histogram, FE von Mises fringes), or
@@ -198,13 +200,43 @@ fn plots(dir: &std::path::Path, case: Option<&std::path::Path>) -> Result<(), Cl
     Ok(())
 }
 
+/// Most steps `check` accepts for either solver's estimate: beyond this a material or a
+/// spacing is off by orders of magnitude (the shipped cases take 300 to 6 000).
+const MAX_STEPS: f64 = 1.0e9;
+
+/// Refuses an estimated step count above [`MAX_STEPS`] (or not a number).
+fn check_steps(solver: &str, end: f64, dt: f64) -> Result<u64, CliError> {
+    let steps = (end / dt).ceil();
+    if steps.is_finite() && (0.0..=MAX_STEPS).contains(&steps) {
+        Ok(steps as u64)
+    } else {
+        Err(CliError::Usage(format!(
+            "{solver}: time.end {end:.3e} s over a stable step of {dt:.3e} s is {steps:.3e} steps, \
+             more than {MAX_STEPS:e}: check the materials' stiffness and the spacing"
+        )))
+    }
+}
+
+/// Particle-steps and element-steps per second and thread measured on the whipple-7.1
+/// coarse run (docs/bench/run-times.md): the wall-time estimate of `check`.
+const PARTICLE_STEPS_PER_S: f64 = 2.2e5;
+const ELEMENT_STEPS_PER_S: f64 = 1.1e6;
+
 fn check(
     case: &std::path::Path,
     resolution: Option<&str>,
     set: &[String],
     allow_unsafe: bool,
+    budget: &hvi_cli::budget::BudgetArgs,
 ) -> Result<(), CliError> {
     let loaded = hvi_case::load_with(case, resolution, set, &LoadOptions { allow_unsafe })?;
+    let sizes = hvi_case::sizes::Sizes::of(&loaded);
+    let out = std::path::PathBuf::from("runs").join(format!(
+        "{}-{}",
+        loaded.case.name,
+        loaded.resolution.as_deref().unwrap_or("default")
+    ));
+    budget.check(&sizes, &out)?;
     let c = &loaded.case;
     say!(
         "case {} ({}): {}",
@@ -255,12 +287,16 @@ fn check(
     if let Some(b) = &c.deactivation_box {
         say!("  deactivation box {:?} .. {:?} m", b.min, b.max);
     }
+    let sph_steps = if scene.particles > 0 {
+        check_steps("SPH", c.time.end, scene.estimated_dt)?
+    } else {
+        0
+    };
     say!(
-        "  total: {} particles; estimated dt {:.3e} s, about {} steps, about {:.0} MiB",
+        "  total: {} particles; estimated dt {:.3e} s, about {} steps",
         scene.particles,
         scene.estimated_dt,
-        scene.estimated_steps,
-        scene.estimated_memory as f64 / (1024.0 * 1024.0)
+        sph_steps
     );
     for (i, interface) in c.interfaces.iter().enumerate() {
         match interface {
@@ -284,9 +320,11 @@ fn check(
     if let Some(m) = &c.mock {
         say!("  mock partner: {m:?}");
     }
+    let mut element_steps = 0.0;
     if let Some(model) = &c.fem {
         let fem = hvi_fem_solver::FemSolver::new(&loaded, 1)
             .map_err(|e| CliError::Usage(e.to_string()))?;
+        hvi_fem_solver::participant::check_segment_sets(&loaded, &fem)?;
         for w in fem.warnings() {
             say!("  warning: {w}");
         }
@@ -317,18 +355,28 @@ fn check(
             );
         }
         let dt = fem.stable_dt();
+        let fe_steps = check_steps("FE", c.time.end, dt)?;
         say!(
             "  FE: {} elements, {} nodes; stable dt {:.3e} s (smallest element), about {} steps",
             fem.element_count(),
             fem.positions().len(),
             dt,
-            if dt > 0.0 {
-                (c.time.end / dt).ceil() as u64
-            } else {
-                0
-            }
+            fe_steps
         );
+        element_steps = fe_steps as f64 * fem.element_count() as f64;
     }
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+    let wall = (sph_steps as f64 * scene.particles as f64 / PARTICLE_STEPS_PER_S
+        + element_steps / ELEMENT_STEPS_PER_S)
+        / threads;
+    say!(
+        "  estimates: peak memory {}, outputs {} in {} frames, wall time about {wall:.0} s \
+         on {threads} threads (at {PARTICLE_STEPS_PER_S:.1e} particle-steps/s and \
+         {ELEMENT_STEPS_PER_S:.1e} element-steps/s per thread)",
+        hvi_cli::budget::fmt_bytes(sizes.memory_bytes),
+        hvi_cli::budget::fmt_bytes(sizes.disk_bytes),
+        sizes.frames
+    );
     Ok(())
 }
 
@@ -385,6 +433,57 @@ fn run_fem(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<(), CliError> 
         summary.wall_s
     );
     print_metrics(&summary.json);
+    let relative = summary.relative_energy_error();
+    end_of_run_guards(case, relative, None)
+}
+
+/// The guards judged on a finished run, outputs written: the energy balance
+/// (`guards.energy_error`) and, for a coupled run, the deepest penetration behind a
+/// penalty face against `guards.penetration` spacings of the finest penalty part.
+fn end_of_run_guards(
+    case: &hvi_case::LoadedCase,
+    energy_balance: f64,
+    penetration_m: Option<f64>,
+) -> Result<(), CliError> {
+    let guards = &case.case.guards;
+    let failed = |message: String| CliError::Failed(format!("{}: {message}", case.case.name));
+    guards
+        .check_energy_balance(energy_balance)
+        .map_err(failed)?;
+    let spacing = case
+        .case
+        .interfaces
+        .iter()
+        .filter_map(|i| match i {
+            hvi_case::coupling::Interface::Penalty(p) => Some(p),
+            hvi_case::coupling::Interface::Tied(_) => None,
+        })
+        .flat_map(|p| {
+            (0..case.case.parts.len()).filter(|&k| {
+                p.sph_parts.is_empty() || p.sph_parts.contains(&case.case.parts[k].name)
+            })
+        })
+        .chain(
+            // A mock wall pushes every particle.
+            case.case
+                .mock
+                .iter()
+                .filter(|m| matches!(m, hvi_case::coupling::MockPartner::RigidWall(_)))
+                .flat_map(|_| 0..case.case.parts.len()),
+        )
+        .map(|k| case.part_spacing(k))
+        .fold(f64::INFINITY, f64::min);
+    if let Some(depth) = penetration_m
+        && spacing.is_finite()
+        && (depth.is_nan() || depth > guards.penetration * spacing)
+    {
+        return Err(failed(format!(
+            "stability guard: a particle got {depth:.3e} m behind a penalty face, more than guards.penetration \
+             = {} spacing(s) ({:.3e} m): the contact did not hold; outputs kept",
+            guards.penetration,
+            guards.penetration * spacing
+        )));
+    }
     Ok(())
 }
 
@@ -406,11 +505,7 @@ fn run_coupled_case(
     transport: Transport,
     deadline_s: f64,
 ) -> Result<(), CliError> {
-    if !(deadline_s.is_finite() && deadline_s > 0.0) {
-        return Err(CliError::Usage(format!(
-            "--deadline-s must be a positive number of seconds, got {deadline_s}"
-        )));
-    }
+    let deadline = hvi_cli::budget::duration("--deadline-s", deadline_s)?;
     let spec = LaunchSpec {
         case: args.case.clone(),
         resolution: args.resolution.clone(),
@@ -418,7 +513,7 @@ fn run_coupled_case(
         allow_unsafe: args.allow_unsafe,
         threads: args.thread_count()?,
         out: args.out_dir(case),
-        deadline: Duration::from_secs_f64(deadline_s),
+        deadline,
     };
     let transport = match transport {
         Transport::Threads => hvi_coupler::launch::Transport::Threads,
@@ -455,7 +550,13 @@ fn run_coupled_case(
             .unwrap_or(f64::NAN)
     );
     print_metrics(&summary.json);
-    Ok(())
+    end_of_run_guards(
+        case,
+        summary.json["energy"]["relative_error"]
+            .as_f64()
+            .unwrap_or(f64::INFINITY),
+        summary.json["interface"]["max_penetration_m"].as_f64(),
+    )
 }
 
 /// `coupler mock`: serves the case's mock partner over shared memory.
@@ -480,7 +581,7 @@ fn mock(args: &ParticipantArgs) -> Result<(), CliError> {
         participant.as_mut(),
         &args.connect,
         player.name(),
-        Duration::from_secs_f64(args.deadline_s),
+        hvi_cli::budget::duration("--deadline-s", args.deadline_s)?,
     )
     .map_err(|e| CliError::Failed(format!("{}: {e}", player.name())))
 }
@@ -601,11 +702,7 @@ fn stress(
     timeout_s: f64,
 ) -> Result<(), CliError> {
     use hvi_coupler::stress;
-    if !(timeout_s.is_finite() && timeout_s > 0.0) {
-        return Err(CliError::Usage(format!(
-            "--timeout-s must be a positive number of seconds, got {timeout_s}"
-        )));
-    }
+    let timeout = hvi_cli::budget::duration("--timeout-s", timeout_s)?;
     let exe = std::env::current_exe()
         .map_err(|e| CliError::Failed(format!("cannot find the coupler executable: {e}")))?;
     std::fs::create_dir_all(out)
@@ -615,7 +712,7 @@ fn stress(
         .into_iter()
         .filter(|v| only.is_none_or(|o| v.name.contains(o)))
     {
-        let r = stress::run_variant(&exe, cases, out, &v, Duration::from_secs_f64(timeout_s));
+        let r = stress::run_variant(&exe, cases, out, &v, timeout);
         eprintln!(
             "{:<28} {:>7.1} s  {}",
             v.name,
@@ -660,17 +757,13 @@ fn fault_campaign(
     timeout_s: f64,
 ) -> Result<(), CliError> {
     use hvi_coupler::faults;
-    if !(timeout_s.is_finite() && timeout_s > 0.0) {
-        return Err(CliError::Usage(format!(
-            "--timeout-s must be a positive number of seconds, got {timeout_s}"
-        )));
-    }
+    let limit = hvi_cli::budget::duration("--timeout-s", timeout_s)?;
     let campaign = faults::Campaign {
         exe: std::env::current_exe()
             .map_err(|e| CliError::Failed(format!("cannot find the coupler executable: {e}")))?,
         cases: cases.to_owned(),
         out: out.to_owned(),
-        limit: Duration::from_secs_f64(timeout_s),
+        limit,
     };
     std::fs::create_dir_all(out)
         .map_err(|e| CliError::Failed(format!("{}: {e}", out.display())))?;
@@ -738,8 +831,7 @@ fn bench(
         case: case.to_owned(),
         resolutions: resolutions.to_vec(),
         out: out.to_owned(),
-        threads: threads
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        threads: hvi_cli::thread_count(threads)?,
         set: set.to_vec(),
     };
     let mut rows = Vec::new();
@@ -880,7 +972,8 @@ fn main() -> ExitCode {
             resolution,
             set,
             allow_unsafe,
-        } => check(case, resolution.as_deref(), set, *allow_unsafe),
+            budget,
+        } => check(case, resolution.as_deref(), set, *allow_unsafe, budget),
         Command::Plots { dir, case } => plots(dir, case.as_deref()),
         Command::PeerMetrics {
             case,
