@@ -100,7 +100,7 @@ impl GuardSettings {
                 "stability guard: energy balance error {relative:.3e} exceeds \
                  guards.energy_error = {}: the \
                  run created or lost energy (unstable step, or a contact that failed); \
-                 outputs kept",
+                 frames and history kept",
                 self.energy_error
             ))
         }

@@ -479,7 +479,7 @@ fn end_of_run_guards(
     {
         return Err(failed(format!(
             "stability guard: a particle got {depth:.3e} m behind a penalty face, more than guards.penetration \
-             = {} spacing(s) ({:.3e} m): the contact did not hold; outputs kept",
+             = {} spacing(s) ({:.3e} m): the contact did not hold; frames and history kept",
             guards.penetration,
             guards.penetration * spacing
         )));
@@ -614,6 +614,8 @@ fn kind(args: &RunArgs, case: &hvi_case::LoadedCase) -> Result<Kind, CliError> {
 /// ([`hvi_cli::folder::run_in`]: refused if it holds another run's files, `run.json`,
 /// `FAILED` on failure).
 fn run(args: &RunArgs, transport: Transport, deadline_s: f64) -> Result<(), CliError> {
+    // Bad options are refused before the folder is claimed: a refusal leaves nothing.
+    hvi_cli::budget::duration("--deadline-s", deadline_s)?;
     let claim = args.claim()?;
     let case = args.load()?;
     let kind = kind(args, &case)?;

@@ -101,7 +101,7 @@ pub fn run_sph(args: &RunArgs, case: &LoadedCase) -> Result<MetricsReport, CliEr
     }
     let report = run_case(case, &options).map_err(run_error)?;
     print!("{}", metrics_table(&report));
-    // The energy guard on the finished run (`guards.energy_error`), outputs kept.
+    // The energy guard on the finished run (`guards.energy_error`), frames and history kept (a failed run leaves no metrics.json).
     case.case
         .guards
         .check_energy_balance(report.energy.relative_error)

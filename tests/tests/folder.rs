@@ -168,7 +168,7 @@ fn an_interrupted_restart_in_place_leaves_failed_and_no_old_result() {
     // A later end, and stopped with SIGTERM once it steps past the first run's frames.
     let mut child = Command::new(binary("coupler"))
         .args(FE)
-        .args(["--set", "time.end=1e-2"])
+        .args(["--set", "time.end=5e-3"])
         .arg("--restart")
         .arg(&file)
         .arg("--out")

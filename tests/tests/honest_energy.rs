@@ -1,6 +1,7 @@
 //! Blow-ups are not reported as success (issue 31 part B, item 3): the energy balance
 //! is relative to the initial energy plus the work done on the model, a run beyond
-//! `guards.energy_error` fails with exit 1 after writing its outputs, and so does a
+//! `guards.energy_error` fails with exit 1 (FAILED, frames and history kept, no
+//! metrics.json), and so does a
 //! coupled run whose particles got through a penalty face.
 use hvi_e2e::{coupler, metrics, scratch, workspace};
 
@@ -24,8 +25,28 @@ fn mock_wall(tag: &str, extra: &[&str]) -> (Option<i32>, String, f64) {
     let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(!stderr.contains("panicked"), "{stderr}");
     let last = stderr.trim_end().lines().last().unwrap_or("").to_owned();
-    let m = metrics(&out);
-    let energy = m["energy"]["relative_error"].as_f64().unwrap_or(f64::NAN);
+    let energy = if o.status.success() {
+        metrics(&out)["energy"]["relative_error"]
+            .as_f64()
+            .unwrap_or(f64::NAN)
+    } else {
+        // A failed run leaves FAILED with its message and nothing that looks like a
+        // result (no metrics.json): the balance is read from the guard's message.
+        assert!(
+            out.join("FAILED").is_file(),
+            "no FAILED in {}",
+            out.display()
+        );
+        assert!(
+            !out.join("metrics.json").exists(),
+            "a failed run left metrics.json"
+        );
+        last.split("energy balance error ")
+            .nth(1)
+            .and_then(|rest| rest.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    };
     (o.status.code(), last, energy)
 }
 
