@@ -592,8 +592,18 @@ cube
         assert_eq!(m.element_ids, vec![10]);
         assert_eq!(m.node_sets["7"], vec![0, 1, 2, 3]);
         assert_eq!(m.spc, vec![(0, 4), (1, 4), (2, 4), (3, 4)]);
-        assert_eq!(w.len(), 2, "{w:?}");
-        assert!(w[0].contains("*CONTROL_TERMINATION") && w[0].starts_with("cube.k:"));
+        // One summary line for every skipped keyword, each with its first line.
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].starts_with("cube.k: skipped 2 unsupported keywords: "),
+            "{w:?}"
+        );
+        assert!(w[0].contains("*CONTROL_TERMINATION (line 24)"), "{w:?}");
+        assert!(w[0].contains("*DATABASE_BINARY_D3PLOT (line 26)"), "{w:?}");
+        assert!(
+            !w[0].contains("TOML material"),
+            "no material card skipped: {w:?}"
+        );
     }
 
     #[test]
