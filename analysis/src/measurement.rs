@@ -110,6 +110,9 @@ fn symmetry_fraction(case: &LoadedCase, axis: Axis, centre: [f64; 3]) -> f64 {
 }
 
 /// A measurement in progress.
+// One measurement per run, moved only at set-up and checkpoints: its size does not
+// matter, and boxing the debris variant would only add indirection.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub enum Measurement {
     /// The debris cloud and crater behind a plate (`debris_cloud`).
