@@ -20,6 +20,10 @@ macro_rules! say {
     }};
 }
 
+// The multi-run commands; declared after `say!` so that they can use it.
+#[path = "main/studies.rs"]
+mod studies;
+
 #[derive(Debug, Parser)]
 #[command(
     name = "coupler",
@@ -695,250 +699,6 @@ fn run_solvers(
     }
 }
 
-/// `coupler stress`: runs the suite's variants one after the other and writes the table.
-fn stress(
-    out: &std::path::Path,
-    quick: bool,
-    cases: &std::path::Path,
-    only: Option<&str>,
-    timeout_s: f64,
-) -> Result<(), CliError> {
-    use hvi_coupler::stress;
-    let timeout = hvi_cli::budget::duration("--timeout-s", timeout_s)?;
-    let exe = std::env::current_exe()
-        .map_err(|e| CliError::Failed(format!("cannot find the coupler executable: {e}")))?;
-    std::fs::create_dir_all(out)
-        .map_err(|e| CliError::Failed(format!("{}: {e}", out.display())))?;
-    let mut results = Vec::new();
-    for v in stress::variants(quick)
-        .into_iter()
-        .filter(|v| only.is_none_or(|o| v.name.contains(o)))
-    {
-        let r = stress::run_variant(&exe, cases, out, &v, timeout);
-        eprintln!(
-            "{:<28} {:>7.1} s  {}",
-            v.name,
-            r.wall_s,
-            match &r.outcome {
-                stress::Outcome::Completed { energy_error, .. } =>
-                    format!("completed, energy error {:.3} %", 100.0 * energy_error),
-                stress::Outcome::Stopped { message } => format!("stopped: {message}"),
-                stress::Outcome::Failed { reason } => format!("FAILED: {reason}"),
-            }
-        );
-        results.push(r);
-    }
-    let table = stress::table(&results);
-    let path = out.join("stress.md");
-    std::fs::write(
-        &path,
-        format!(
-            "# Stress-test suite{}\n\n{table}",
-            if quick { " (quick)" } else { "" }
-        ),
-    )
-    .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))?;
-    say!("{table}");
-    let failed = results.iter().filter(|r| !r.outcome.passed()).count();
-    if failed > 0 {
-        return Err(CliError::Failed(format!(
-            "{failed} of {} stress variants failed (see {})",
-            results.len(),
-            path.display()
-        )));
-    }
-    Ok(())
-}
-
-/// `coupler stress --faults`: runs the fault campaign and writes its table.
-fn fault_campaign(
-    out: &std::path::Path,
-    quick: bool,
-    cases: &std::path::Path,
-    only: Option<&str>,
-    timeout_s: f64,
-) -> Result<(), CliError> {
-    use hvi_coupler::faults;
-    let limit = hvi_cli::budget::duration("--timeout-s", timeout_s)?;
-    let campaign = faults::Campaign {
-        exe: std::env::current_exe()
-            .map_err(|e| CliError::Failed(format!("cannot find the coupler executable: {e}")))?,
-        cases: cases.to_owned(),
-        out: out.to_owned(),
-        limit,
-    };
-    std::fs::create_dir_all(out)
-        .map_err(|e| CliError::Failed(format!("{}: {e}", out.display())))?;
-    let selected: Vec<_> = faults::cases(quick)
-        .into_iter()
-        .filter(|c| only.is_none_or(|o| c.name.contains(o)))
-        .collect();
-    let results = faults::run(&campaign, &selected);
-    let table = faults::table(&results);
-    let path = out.join("faults.md");
-    std::fs::write(
-        &path,
-        format!(
-            "# Fault campaign{}\n\n{table}",
-            if quick { " (quick)" } else { "" }
-        ),
-    )
-    .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))?;
-    say!("{table}");
-    let failed = results.iter().filter(|(_, f)| !f.passed()).count();
-    if failed > 0 {
-        return Err(CliError::Failed(format!(
-            "{failed} of {} fault cases failed (see {})",
-            results.len(),
-            path.display()
-        )));
-    }
-    Ok(())
-}
-
-fn bench(
-    case: &std::path::Path,
-    resolutions: &[String],
-    out: &std::path::Path,
-    threads: Option<usize>,
-    set: &[String],
-) -> Result<(), CliError> {
-    use hvi_coupler::bench;
-    let loaded = hvi_case::load_with(
-        case,
-        None,
-        set,
-        &LoadOptions {
-            allow_unsafe: false,
-        },
-    )?;
-    for r in resolutions {
-        if !loaded.case.resolutions.contains_key(r) {
-            return Err(CliError::Usage(format!(
-                "{}: no resolution preset `{r}`; presets: {}",
-                case.display(),
-                loaded
-                    .case
-                    .resolutions
-                    .keys()
-                    .cloned()
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
-        }
-    }
-    let spec = bench::BenchSpec {
-        exe: std::env::current_exe()
-            .map_err(|e| CliError::Failed(format!("cannot find the coupler executable: {e}")))?,
-        case: case.to_owned(),
-        resolutions: resolutions.to_vec(),
-        out: out.to_owned(),
-        threads: hvi_cli::thread_count(threads)?,
-        set: set.to_vec(),
-    };
-    let mut rows = Vec::new();
-    for r in &spec.resolutions {
-        eprintln!("{}: running `{r}` ...", loaded.case.name);
-        let row = bench::run_resolution(&spec, r).map_err(|e| CliError::Failed(e.to_string()))?;
-        eprintln!("{}: `{r}` took {:.1} s", loaded.case.name, row.wall_s);
-        rows.push(row);
-    }
-    let machine = bench::machine();
-    let table = bench::table(&loaded.case.name, &machine, &rows);
-    let write = |name: &str, text: String| {
-        let path = out.join(name);
-        std::fs::write(&path, text)
-            .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))
-    };
-    write("bench.md", table.clone())?;
-    hvi_coupler::report::bench_plot(out, &loaded.case.name, &rows)
-        .map_err(|e| CliError::Failed(e.to_string()))?;
-    write(
-        "bench.json",
-        serde_json::to_string_pretty(&serde_json::json!({
-            "case": loaded.case.name,
-            "machine": machine,
-            "rows": rows,
-        }))
-        .map_err(|e| CliError::Failed(e.to_string()))?,
-    )?;
-    say!("{table}");
-    Ok(())
-}
-
-fn peer_metrics(
-    case: &std::path::Path,
-    resolution: Option<&str>,
-    dump: &std::path::Path,
-    parts: &[String],
-    time_s: f64,
-    json: Option<&std::path::Path>,
-) -> Result<(), CliError> {
-    use hvi_coupler::peer;
-    let usage = |e: peer::PeerError| CliError::Usage(e.to_string());
-    let loaded = hvi_case::load(case, resolution, &[])?;
-    let particles = peer::read_lammps_dump(dump).map_err(usage)?;
-    let report = peer::peer_metrics(&loaded, &particles, parts, time_s).map_err(usage)?;
-    if let Some(path) = json {
-        let text =
-            serde_json::to_string_pretty(&report).map_err(|e| CliError::Failed(e.to_string()))?;
-        std::fs::write(path, text)
-            .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))?;
-    }
-    say!("{}", hvi_analysis::report::metrics_table(&report));
-    Ok(())
-}
-
-/// `coupler ballistic-limit`: the study, its files, its table on standard output.
-fn ballistic_limit(spec: hvi_coupler::ballistic::StudySpec) -> Result<(), CliError> {
-    use hvi_coupler::ballistic::{self, StudyError};
-    let usage = |m: String| CliError::Usage(m);
-    if !(spec.tolerance.is_finite() && spec.tolerance > 0.0) {
-        return Err(usage(format!(
-            "--tolerance must be positive, got {}",
-            spec.tolerance
-        )));
-    }
-    if let Some(v) = spec
-        .velocities_km_s
-        .iter()
-        .find(|v| !(v.is_finite() && **v > 0.0))
-    {
-        return Err(usage(format!(
-            "--velocities: {v} km/s is not a positive speed"
-        )));
-    }
-    let failed = |e: StudyError| match e {
-        StudyError::Case(m) => CliError::Usage(m),
-        other => CliError::Failed(other.to_string()),
-    };
-    let loaded = ballistic::load(&spec).map_err(failed)?;
-    let projectile = ballistic::Projectile::of(&loaded).map_err(failed)?;
-    let limits = ballistic::run_study(&spec, &projectile).map_err(failed)?;
-    let tests = ballistic::report::airbus_tests(&spec.case);
-    let name = &loaded.case.name;
-    ballistic::report::write(
-        &spec.out,
-        name,
-        spec.tolerance,
-        &projectile,
-        &limits,
-        &tests,
-    )
-    .map_err(failed)?;
-    let new = limits
-        .iter()
-        .flat_map(|l| &l.tries)
-        .filter(|t| !t.reused)
-        .count();
-    say!(
-        "{}",
-        ballistic::report::markdown(name, spec.tolerance, &limits, &tests)
-    );
-    say!("{new} new run(s); files in {}", spec.out.display());
-    Ok(())
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
@@ -957,9 +717,9 @@ fn main() -> ExitCode {
             timeout_s,
         } => {
             if *faults {
-                fault_campaign(out, *quick, cases, only.as_deref(), *timeout_s)
+                studies::fault_campaign(out, *quick, cases, only.as_deref(), *timeout_s)
             } else {
-                stress(out, *quick, cases, only.as_deref(), *timeout_s)
+                studies::stress(out, *quick, cases, only.as_deref(), *timeout_s)
             }
         }
         Command::Bench {
@@ -968,7 +728,7 @@ fn main() -> ExitCode {
             out,
             threads,
             set,
-        } => bench(case, resolutions, out, *threads, set),
+        } => studies::bench(case, resolutions, out, *threads, set),
         Command::Check {
             case,
             resolution,
@@ -984,7 +744,7 @@ fn main() -> ExitCode {
             parts,
             time_s,
             json,
-        } => peer_metrics(
+        } => studies::peer_metrics(
             case,
             resolution.as_deref(),
             dump,
@@ -1000,23 +760,21 @@ fn main() -> ExitCode {
             jobs,
             set,
             out,
-        } => std::env::current_exe()
-            .map_err(|e| CliError::Failed(format!("cannot find the coupler executable: {e}")))
-            .and_then(|exe| {
-                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-                let jobs = (*jobs).max(1);
-                ballistic_limit(hvi_coupler::ballistic::StudySpec {
-                    exe,
-                    case: case.clone(),
-                    resolution: resolution.clone(),
-                    set: set.clone(),
-                    velocities_km_s: velocities.clone(),
-                    tolerance: *tolerance,
-                    jobs,
-                    threads: (cores / jobs).max(1),
-                    out: out.clone(),
-                })
-            }),
+        } => studies::coupler_exe().and_then(|exe| {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let jobs = (*jobs).max(1);
+            studies::ballistic_limit(hvi_coupler::ballistic::StudySpec {
+                exe,
+                case: case.clone(),
+                resolution: resolution.clone(),
+                set: set.clone(),
+                velocities_km_s: velocities.clone(),
+                tolerance: *tolerance,
+                jobs,
+                threads: (cores / jobs).max(1),
+                out: out.clone(),
+            })
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
